@@ -1,0 +1,388 @@
+"""Scenario parameters: the schema, the loader for ROS 2 parameter files, and the checks.
+
+A scenario file has the ROS 2 shape (``/**: ros__parameters: ...``) so the node graph and the
+offline runner read the very same file. Nested keys flatten to dotted names (``follower1.pose``)
+exactly as rclpy does. Every check names the parameter and the bound it breaks: the design
+conditions (22)-(24), Proposition 1, l != 0, and the assumptions of sec. 2.1.
+"""
+
+import dataclasses
+import math
+import re
+
+import yaml
+
+from .terminal_attractor import check_exponent
+from .virtual_robot import check_clearance
+
+
+class ScenarioError(ValueError):
+    """A scenario parameter is missing, unknown, of the wrong type or out of its bounds."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """One parameter: its type ('double', 'integer', 'string', 'double_array',
+    'string_array'), a description, its default (None: required) and array length."""
+
+    kind: str
+    description: str
+    default: object = None
+    length: int = 0
+    low: float = None
+    high: float = None
+    low_open: bool = True       # low is excluded (x > low) unless False (x >= low)
+
+
+# Parameters of the whole scenario.
+SCENARIO_PARAMETERS = {
+    'scenario': Param('string', 'Scenario name, used in reports', 'unnamed'),
+    'robots': Param('string_array', 'Robot names; the first is the reference robot'),
+    'D': Param('double', 'Radius of the circle covering a robot body [m] (sec. 3.1)',
+               low=0.0),
+    'd': Param('double', 'Clearance added to D for the detection circle [m] (eq. 5)',
+               low=0.0, low_open=False),
+    'R_bar': Param('double', 'Communication range about the reference [m] (Theorem 1)',
+                   low=0.0),
+    'T_r': Param('double', 'Reaching time of the terminal attractor [s] (eq. A5)', low=0.0),
+    'gain': Param('double_array', 'Diagonal of the VR gain lambda [1/s] (eq. 9)', length=2,
+                  low=0.0),
+    'p': Param('integer', 'Attractor exponent numerator, (p, q) in Omega (eq. A7)', 2),
+    'q': Param('integer', 'Attractor exponent denominator, odd (eq. A7)', 3),
+    'target_design': Param('string', "P_x design: 'fixed' (l_desired) or 'auto' (sec. 3.4)",
+                           'fixed'),
+    'l_desired': Param('double_array', 'Fixed (l_13^d, l_23^d) [m], leaders by priority '
+                       '(eq. 23)', [0.0, 0.0], length=2),
+    'target_margin': Param('double', 'Margin of the automatic P_x to the rim, the singular '
+                           'line and the clearance circles [m]', 0.5, low=0.0, low_open=False),
+    'singular_threshold': Param('double', '|sin(gamma2 - gamma1)| below which B_ll is '
+                                'treated as singular (eq. 16)', 0.05, low=0.0, high=1.0),
+    'v_bound': Param('double', 'Bound on |v| of the l-l command [m/s]', 50.0, low=0.0),
+    'omega_bound': Param('double', 'Bound on |omega| of the l-l command [rad/s]', 50.0,
+                         low=0.0),
+    'dt': Param('double', 'Sampling and integration step [s]', 1e-4, low=0.0),
+    'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
+}
+
+# Parameters of each robot, under its name.
+ROBOT_PARAMETERS = {
+    'priority': Param('integer', 'Priority number; smaller is higher (assumption iv)'),
+    'pose': Param('double_array', 'Initial pose (x [m], y [m], theta [rad])', length=3),
+    'clearance': Param('double_array', 'Followers: (r, l) clearance to the reference [m] '
+                       '(Definition 2)', length=2),
+    'path': Param('string', "Reference: 'straight', 'circle' or 'sine'", 'straight'),
+    'u_r': Param('double_array', 'Reference: (v_r [m/s], omega_r [rad/s]) (assumption iii)',
+                 length=2),
+    'sine_amplitude': Param('double', "Reference, path 'sine': heading amplitude [rad]", 0.5),
+    'sine_period': Param('double', "Reference, path 'sine': period [s]", 4.0, low=0.0),
+}
+
+REFERENCE_ONLY = ('path', 'u_r', 'sine_amplitude', 'sine_period')
+FOLLOWER_ONLY = ('clearance',)
+PATHS = ('straight', 'circle', 'sine')
+TARGET_DESIGNS = ('fixed', 'auto')
+_NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    name: str
+    priority: int
+    pose: tuple
+    clearance: tuple = None     # (r, l) for followers, None for the reference
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferencePath:
+    kind: str
+    u_r: tuple
+    sine_amplitude: float = 0.5
+    sine_period: float = 4.0
+
+    def command(self, t):
+        """The reference's (v_r, omega_r) at time t: a smooth path (assumption iii)."""
+        v, w = self.u_r
+        if self.kind == 'sine':
+            k = 2.0 * math.pi / self.sine_period
+            return (v, w + self.sine_amplitude * k * math.cos(k * t))
+        if self.kind == 'straight':
+            return (v, 0.0)
+        return (v, w)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``robots[0]`` is the reference; ``params`` the flat values used."""
+
+    name: str
+    robots: tuple
+    path: ReferencePath
+    D: float
+    d: float
+    R_bar: float
+    T_r: float
+    gain: tuple
+    p: int
+    q: int
+    target_design: str
+    l_desired: tuple
+    target_margin: float
+    singular_threshold: float
+    v_bound: float
+    omega_bound: float
+    dt: float
+    duration: float
+    params: dict
+
+    @property
+    def reference(self):
+        return self.robots[0]
+
+    @property
+    def followers(self):
+        return self.robots[1:]
+
+    @property
+    def clearance_radius(self):
+        """2 (D + d): the detection distance of eq. (5)."""
+        return 2.0 * (self.D + self.d)
+
+    @property
+    def steps(self):
+        return int(round(self.duration / self.dt))
+
+    def robot(self, name):
+        for rb in self.robots:
+            if rb.name == name:
+                return rb
+        raise KeyError(name)
+
+
+# ---------------------------------------------------------------- loading
+
+def flatten(tree, prefix=''):
+    """Nested dicts to dotted keys, as rclpy flattens a parameter file."""
+    out = {}
+    for key, val in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(val, dict):
+            out.update(flatten(val, name + '.'))
+        else:
+            out[name] = val
+    return out
+
+
+def read_parameter_file(path):
+    """The flat ``ros__parameters`` of a ROS 2 parameter file (``/**`` or any one node)."""
+    with open(path, encoding='utf-8') as f:
+        doc = yaml.safe_load(f)
+    if not isinstance(doc, dict):
+        raise ScenarioError(f'{path}: expected a ROS 2 parameter file (a mapping), got '
+                            f'{type(doc).__name__}')
+    flat = {}
+    for node, body in doc.items():
+        if not isinstance(body, dict) or 'ros__parameters' not in body:
+            raise ScenarioError(f'{path}: entry {node!r} has no ros__parameters mapping')
+        flat.update(flatten(body['ros__parameters']))
+    return flat
+
+
+def parse_override(text):
+    """'key=value' from the command line; the value is read as YAML ('[1, 2]', '2.5', 'auto')."""
+    if '=' not in text:
+        raise ScenarioError(f'--set {text!r}: expected key=value')
+    key, raw = text.split('=', 1)
+    key = key.strip()
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'--set {key}: cannot read value {raw!r}: {exc}') from None
+    return key, value
+
+
+def load_scenario(path, overrides=()):
+    """Read, override and validate a scenario file. ``overrides``: (key, value) pairs."""
+    flat = read_parameter_file(path)
+    for key, value in overrides:
+        flat[key] = value
+    if 'scenario' not in flat:
+        flat['scenario'] = re.sub(r'\.ya?ml$', '', str(path).rsplit('/', 1)[-1])
+    return scenario_from_parameters(flat)
+
+
+def parameter_schema(flat):
+    """(key, Param) for every parameter a scenario with these robots has."""
+    robots = flat.get('robots') or []
+    schema = dict(SCENARIO_PARAMETERS)
+    for i, name in enumerate(robots if isinstance(robots, (list, tuple)) else []):
+        for key, prm in ROBOT_PARAMETERS.items():
+            if i == 0 and key in FOLLOWER_ONLY or i > 0 and key in REFERENCE_ONLY:
+                continue
+            schema[f'{name}.{key}'] = prm
+    return schema
+
+
+def _coerce(key, prm, value):
+    if prm.kind == 'double':
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f'{key}: expected a number, got {value!r}')
+        value = float(value)
+        if not math.isfinite(value):
+            raise ScenarioError(f'{key}: expected a finite number, got {value!r}')
+        return value
+    if prm.kind == 'integer':
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ScenarioError(f'{key}: expected an integer, got {value!r}')
+        return value
+    if prm.kind == 'string':
+        if not isinstance(value, str):
+            raise ScenarioError(f'{key}: expected a string, got {value!r}')
+        return value
+    if prm.kind == 'string_array':
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ScenarioError(f'{key}: expected a list of names, got {value!r}')
+        return list(value)
+    # double_array
+    if not isinstance(value, (list, tuple)) or len(value) != prm.length:
+        raise ScenarioError(f'{key}: expected a list of {prm.length} numbers, got {value!r}')
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ScenarioError(f'{key}: expected {prm.length} finite numbers, got {value!r}')
+        out.append(float(v))
+    return out
+
+
+def _bounded(key, prm, value):
+    vals = value if isinstance(value, list) else [value]
+    for v in vals:
+        if prm.low is not None and not (v > prm.low if prm.low_open else v >= prm.low):
+            rel = '>' if prm.low_open else '>='
+            raise ScenarioError(f'{key}: must be {rel} {prm.low:g}, got {value!r}')
+        if prm.high is not None and not v < prm.high:
+            raise ScenarioError(f'{key}: must be < {prm.high:g}, got {value!r}')
+
+
+def scenario_from_parameters(flat):
+    """Validate flat parameters and build a Scenario; raises ScenarioError naming the key."""
+    if 'robots' not in flat:
+        raise ScenarioError('robots: missing; list the robot names, the reference first')
+    schema = parameter_schema(flat)
+    unknown = sorted(set(flat) - set(schema))
+    if unknown:
+        raise ScenarioError(f'{unknown[0]}: unknown parameter (known: robots, '
+                            f'{", ".join(sorted(SCENARIO_PARAMETERS))} and, per robot, '
+                            f'{", ".join(ROBOT_PARAMETERS)})')
+    val = {}
+    for key, prm in schema.items():
+        if key in flat:
+            val[key] = _coerce(key, prm, flat[key])
+        elif prm.default is not None:
+            val[key] = list(prm.default) if isinstance(prm.default, list) else prm.default
+        else:
+            raise ScenarioError(f'{key}: missing ({prm.description})')
+        _bounded(key, prm, val[key])
+
+    names = val['robots']
+    if len(names) < 2:
+        raise ScenarioError(f'robots: need the reference and at least one follower, got {names}')
+    if len(set(names)) != len(names):
+        raise ScenarioError(f'robots: names must be unique, got {names}')
+    for n in names:
+        if not _NAME.match(n):
+            raise ScenarioError(f'robots: {n!r} is not a valid ROS name (letters, digits, _)')
+
+    try:
+        check_exponent(val['p'], val['q'], name='p, q')
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    if val['target_design'] not in TARGET_DESIGNS:
+        raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
+                            f"{val['target_design']!r}")
+    D, d, R_bar = val['D'], val['d'], val['R_bar']
+    if val['dt'] > val['T_r']:
+        raise ScenarioError(f"dt: must not exceed T_r = {val['T_r']}, got {val['dt']}")
+    # assumption (iii): the reference follows a smooth path with positive velocity
+    ref = names[0]
+    path = ReferencePath(val[f'{ref}.path'], tuple(val[f'{ref}.u_r']),
+                         val[f'{ref}.sine_amplitude'], val[f'{ref}.sine_period'])
+    if path.kind not in PATHS:
+        raise ScenarioError(f'{ref}.path: expected one of {PATHS}, got {path.kind!r}')
+    if not path.u_r[0] > 0.0:
+        raise ScenarioError(f'{ref}.u_r: v_r must be positive (assumption iii: tracking, not '
+                            f'stabilization), got v_r = {path.u_r[0]}')
+
+    robots = []
+    for i, n in enumerate(names):
+        clr = None
+        if i > 0:
+            r, l = val[f'{n}.clearance']
+            try:
+                check_clearance(r, l, name=f'{n}.clearance')
+            except ValueError as exc:
+                raise ScenarioError(str(exc)) from None
+            if not r * r + l * l > 4.0 * (D + d) ** 2:     # eq. (22)
+                raise ScenarioError(
+                    f'{n}.clearance: (r, l) = ({r}, {l}) breaks eq. (22): r^2 + l^2 = '
+                    f'{r * r + l * l:g} must exceed 4 (D + d)^2 = {4 * (D + d) ** 2:g}')
+            clr = (r, l)
+        robots.append(Robot(n, val[f'{n}.priority'], tuple(val[f'{n}.pose']), clr))
+
+    prios = [rb.priority for rb in robots]
+    if len(set(prios)) != len(prios):
+        dup = sorted({p for p in prios if prios.count(p) > 1})[0]
+        who = [rb.name for rb in robots if rb.priority == dup]
+        raise ScenarioError(f'{who[1]}.priority: {dup} is also the priority of {who[0]}; '
+                            'priority numbers must differ (assumption iv)')
+    if min(prios) != robots[0].priority:
+        raise ScenarioError(f'{ref}.priority: the reference must have the highest priority '
+                            f'(smallest number), got {robots[0].priority} > {min(prios)}')
+
+    x0, y0 = robots[0].pose[:2]
+    for rb in robots[1:]:
+        rho = math.hypot(rb.pose[0] - x0, rb.pose[1] - y0)
+        if rho > R_bar:
+            raise ScenarioError(f'{rb.name}.pose: starts {rho:.4g} from the reference, outside '
+                                f'R_bar = {R_bar} (Theorem 1 needs every follower inside)')
+        if not rho > 2.0 * (D + d):                         # eq. (15), Corollary 1
+            raise ScenarioError(f'{rb.name}.pose: starts {rho:.4g} from the reference; eq. (15) '
+                                f'needs rho_ri(0) > 2 (D + d) = {2 * (D + d):g}')
+    for i, a in enumerate(robots):
+        for b in robots[i + 1:]:
+            rho = math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1])
+            if rho <= 2.0 * D:
+                raise ScenarioError(f'{b.name}.pose: starts {rho:.4g} from {a.name}, in '
+                                    f'physical contact (rho <= 2 D = {2 * D:g})')
+
+    l_desired = tuple(val['l_desired'])
+    if val['target_design'] == 'fixed':
+        for k, ld in enumerate(l_desired):
+            if not ld > 2.0 * (D + d):                      # eq. (23)
+                raise ScenarioError(
+                    f'l_desired: l_{k + 1}3^d = {ld} breaks eq. (23): it must exceed '
+                    f'2 (D + d) = {2 * (D + d):g}')
+        # eq. (24) in formation: any two robots that can lead together are closer than
+        # l_13^d + l_23^d (the switch re-checks it with the actual positions)
+        # (the lowest-priority robot never leads; formation spots as seen heading +y)
+        leads = sorted(robots, key=lambda rb: rb.priority)[:-1]
+        spot = {rb.name: (rb.clearance[0], -rb.clearance[1]) if rb.clearance else (0.0, 0.0)
+                for rb in leads}
+        for i, a in enumerate(leads):
+            for b in leads[i + 1:]:
+                rho = math.dist(spot[a.name], spot[b.name])
+                if not rho < sum(l_desired):
+                    raise ScenarioError(
+                        f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '
+                        f'leaders {a.name}, {b.name}: rho_12 = {rho:.4g} in formation must '
+                        f'be < l_13^d + l_23^d = {sum(l_desired):g}')
+
+    used = {k: (tuple(v) if isinstance(v, list) else v) for k, v in val.items()}
+    return Scenario(
+        name=val['scenario'], robots=tuple(robots), path=path, D=D, d=d, R_bar=R_bar,
+        T_r=val['T_r'], gain=tuple(val['gain']), p=val['p'], q=val['q'],
+        target_design=val['target_design'], l_desired=l_desired,
+        target_margin=val['target_margin'], singular_threshold=val['singular_threshold'],
+        v_bound=val['v_bound'], omega_bound=val['omega_bound'], dt=val['dt'],
+        duration=val['duration'], params=used)

@@ -1,0 +1,76 @@
+"""The terminal attractor of l-l control (eqs. 17-20, Appendix B, Proposition 1).
+
+The controlled distance l obeys  l_dot = alpha * (l_d - l)^(p/q)  (eq. 17). With the error
+z = l_d - l this is  z_dot = -alpha z^(p/q), the attractor (A4), whose origin is reached in the
+finite time (A5). Powers of negative numbers are taken as real odd roots:
+x^(p/q) = (x^(1/q))^p = sign(x)^p |x|^(p/q), defined because q is odd (Proposition 1).
+"""
+
+import math
+
+
+class AttractorExponentError(ValueError):
+    """(p, q) outside Omega = {(p, q) | p < q, q odd} (eq. A7)."""
+
+
+def check_exponent(p, q, name='attractor'):
+    """Proposition 1: p, q positive integers, p < q, q odd. Raises naming the parameter."""
+    for key, val in (('p', p), ('q', q)):
+        if isinstance(val, bool) or not isinstance(val, int) or val <= 0:
+            raise AttractorExponentError(
+                f'{name}.{key}: must be a positive integer (eq. A4), got {val!r}')
+    if not p < q:
+        raise AttractorExponentError(
+            f'{name}: (p, q) = ({p}, {q}) needs p < q (Proposition 1, eq. A7): p/q in (0, 1)')
+    if q % 2 == 0:
+        raise AttractorExponentError(
+            f'{name}: (p, q) = ({p}, {q}) needs q odd (Proposition 1, eq. A7): '
+            'an even root of a negative error is not real')
+
+
+def real_power(x, p, q):
+    """x^(p/q) as a real number: sign(x)^p |x|^(p/q) (the real q-th root, raised to p)."""
+    if x == 0.0:
+        return 0.0
+    mag = abs(x) ** (p / q)
+    if p % 2 == 1 and x < 0.0:
+        return -mag
+    return mag
+
+
+def attractor_gain(z0, T_r, p, q):
+    """alpha such that z = l_d - l reaches 0 exactly at T_r (eq. A5 solved for alpha).
+
+    For p odd:  alpha = |z0|^(1-p/q) / ((1-p/q) T_r)            (> 0)
+    For p even: alpha = sign(z0) |z0|^(1-p/q) / ((1-p/q) T_r)
+    With (p, q) = (2, 3) the latter is the paper's printed formula
+    alpha_i = sign(z0) |z0|^(1/3) / (T_r / 3).
+    """
+    if T_r <= 0.0:
+        raise ValueError(f'T_r: the reaching time must be positive, got {T_r}')
+    s = 1.0 - p / q
+    mag = abs(z0) ** s / (s * T_r)
+    if p % 2 == 0 and z0 < 0.0:
+        return -mag
+    return mag
+
+
+def attractor_rate(z, z0, alpha, p, q):
+    """Eq. (17): the commanded l_dot = alpha (l_d - l)^(p/q) for error z = l_d - l.
+
+    For even p the law is one-sided (z_dot = -alpha |z|^(p/q) keeps its sign past 0): once z
+    has reached 0 or crossed it, or had started there, the rate is 0, so a discrete step that
+    lands a hair past the target cannot run away from it.
+    """
+    if p % 2 == 0 and z * z0 <= 0.0:
+        return 0.0
+    return alpha * real_power(z, p, q)
+
+
+def attractor_solution(z0, t, T_r, p, q):
+    """The closed-form error z(t) of (A4)/(A6): eq. (20) for (p, q) = (2, 3); 0 after T_r."""
+    if t >= T_r:
+        return 0.0
+    s = 1.0 - p / q
+    mag = abs(z0) ** s * (1.0 - t / T_r)
+    return math.copysign(mag ** (1.0 / s), z0)

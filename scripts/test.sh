@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Set up, then run the tests. Extra arguments go to pytest (e.g. -k attractor).
+set -euo pipefail
+here="$(dirname "${BASH_SOURCE[0]}")"
+bash "$here/setup.sh"
+source "$here/env.sh"
+export ROS_LOG_DIR="$ROOT/runs/test_ros_log"
+cd "$ROOT"
+exec python -m pytest "$@"
