@@ -25,6 +25,10 @@ setup(
     entry_points={
         'console_scripts': [
             'formation = formation_ros.cli:main',
+            'sim = formation_ros.nodes.sim:main',
+            'supervisor = formation_ros.nodes.supervisor:main',
+            'reference = formation_ros.nodes.reference:main',
+            'follower = formation_ros.nodes.follower:main',
         ],
     },
 )

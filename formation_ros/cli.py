@@ -36,6 +36,49 @@ def cmd_run(args):
         with open(args.json, 'w', encoding='utf-8') as f:
             json.dump(result, f, indent=1)
         print(f'wrote {args.json}')
+    if args.compare:
+        return compare_events(result['events'], args.compare)
+    return 0
+
+
+def compare_events(offline, path, tol=1e-9):
+    """Do the events in ``path`` (from `formation events --json`) equal the offline ones?"""
+    with open(path, encoding='utf-8') as f:
+        other = json.load(f)['events']
+    problems = []
+    if len(other) != len(offline):
+        problems.append(f'{len(other)} events against {len(offline)} offline')
+    for i, (a, b) in enumerate(zip(other, offline), 1):
+        if (a['kind'], a['robot'], a['leaders'], a['case']) != \
+                (b['kind'], b['robot'], b['leaders'], b['case']) or abs(a['t'] - b['t']) > tol \
+                or any(abs(x - y) > tol for x, y in zip(a['l_desired'], b['l_desired'])):
+            problems.append(f'event {i} differs: {a["kind"]} t={a["t"]} against t={b["t"]}')
+    if problems:
+        print(f'the events of {path} differ from the offline runner: ' + '; '.join(problems))
+        return 1
+    print(f'the node graph\'s {len(other)} events equal the offline runner\'s to {tol:g}')
+    return 0
+
+
+def cmd_robots(args):
+    """Robot names of a scenario, the reference first: for the shell scripts."""
+    sc = load_scenario(resolve_config(args.config))
+    print(' '.join(rb.name for rb in sc.robots))
+    return 0
+
+
+def cmd_events(args):
+    from .nodes.events import collect_events
+    events, matched = collect_events(wait=args.wait, settle=args.settle)
+    if not matched:
+        print('formation: error: no /supervisor/events publisher (is the supervisor '
+              'running, in this ROS_DOMAIN_ID?)', file=sys.stderr)
+        return 1
+    rows = [e.as_dict() for e in events]
+    print(format_collision_table(rows, args.title))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as f:
+            json.dump({'events': rows}, f, indent=1)
     return 0
 
 
@@ -50,7 +93,20 @@ def build_parser():
     run.add_argument('--dt', type=float, help='sampling and integration step [s]')
     run.add_argument('--duration', type=float, help='length of the run [s]')
     run.add_argument('--json', metavar='FILE', help='write the result as JSON (see README)')
+    run.add_argument('--compare', metavar='EVENTS_JSON',
+                     help='check that these events (formation events --json) equal this run\'s')
     run.set_defaults(func=cmd_run)
+    ev = sub.add_parser('events', help='print the collision table the running supervisor '
+                        'published (/supervisor/events)')
+    ev.add_argument('--wait', type=float, default=5.0, help='seconds to wait for the supervisor')
+    ev.add_argument('--settle', type=float, default=1.0,
+                    help='seconds to collect its latched events')
+    ev.add_argument('--title', default='Collision information (published by the supervisor)')
+    ev.add_argument('--json', metavar='FILE', help='also write the events as JSON')
+    ev.set_defaults(func=cmd_events)
+    rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
+    rb.add_argument('config')
+    rb.set_defaults(func=cmd_robots)
     return parser
 
 

@@ -13,6 +13,7 @@ from .core.collision import robot_distance
 from .core.follower import FollowerController
 from .core.kinematics import finite_command, rk4_step, wire_heading
 from .core.switching import RETURN_TO_VR, SWITCH_TO_LL, UNRESOLVED, SwitchingLogic
+from .core.timebase import step_time
 from .core.virtual_robot import formation_error
 
 
@@ -59,7 +60,7 @@ def run_scenario(sc, record_every=None):
     counts = {'rejected_commands': 0, 'singular_steps': 0, 'no_link_steps': 0}
     path = sc.path
     for k in range(steps + 1):
-        t = k * dt
+        t = step_time(k, dt)
         obs = {n: (p[0], p[1], wire_heading(p[2])) for n, p in pose.items()}
         step_events = logic.update(t, obs)
         if step_events:

@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
-# Set up, then run the paper's outside scenario (Table 1) and print its collision table.
-# Usage: scripts/run_paper.sh [paper_outside|paper_inside|FILE] [formation run options]
+# Set up, then run the paper's outside scenario (Table 1) through the ROS 2 node graph, one
+# process per robot, and print the collision table the supervisor published, beside the
+# offline runner's at the same step.
+# Usage: scripts/run_paper.sh [paper_outside|paper_inside|FILE] [run_graph.sh options]
 set -euo pipefail
-here="$(dirname "${BASH_SOURCE[0]}")"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 bash "$here/setup.sh"
 source "$here/env.sh"
 scenario="${1:-paper_outside}"; shift || true
-mkdir -p "$ROOT/runs"
-exec formation run "$scenario" --json "$ROOT/runs/${scenario##*/}.json" "$@"
+dt=0.002   # the graph steps at 2 ms (the runner's paper step is 0.1 ms) to end in ~30 s
+out="$ROOT/runs/${scenario##*/}-$(date +%Y%m%d-%H%M%S)"
+bash "$here/run_graph.sh" "$scenario" --dt "$dt" --out "$out" "$@"
+echo
+formation run "$scenario" --dt "$dt" --json "$out/offline.json" --compare "$out/events.json"

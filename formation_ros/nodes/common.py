@@ -1,0 +1,64 @@
+"""What every node's main() does: init, spin with spin_once loops, stop cleanly."""
+
+import os
+import sys
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from ..core.scenario import ScenarioError
+
+
+def wall_clock():
+    """A steady clock for timers that must run while sim time stands still."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+def make_executor(context=None, default='single'):
+    """The executor to spin: FORMATION_EXECUTOR=events|single, else ``default``. rclpy's
+    EventsExecutor costs about a third of the SingleThreadedExecutor's CPU here; both are
+    driven with spin_once(timeout_sec=...) loops only (the EventsExecutor hangs otherwise)."""
+    kind = os.environ.get('FORMATION_EXECUTOR', default)
+    kw = {} if context is None else {'context': context}
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(**kw)
+    if kind != 'single':
+        raise ValueError(f"FORMATION_EXECUTOR: expected 'single' or 'events', got {kind!r}")
+    return SingleThreadedExecutor(**kw)
+
+
+def run_node(factory, args=None, name='node'):
+    """Create the node with ``factory()``, spin it until it is ``finished`` or shut down.
+
+    Returns the process exit code: 0, or 2 for a bad parameter (the message names it).
+    """
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, 'finished', False):
+            executor.spin_once(timeout_sec=0.1)
+        code = getattr(node, 'exit_code', 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ScenarioError as exc:
+        print(f'{name}: bad parameter: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            try:
+                node.on_shutdown()
+            except Exception as exc:     # shutting down: report, never mask the exit
+                print(f'{name}: on shutdown: {exc}', file=sys.stderr)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def exit_with(code):
+    sys.exit(code)

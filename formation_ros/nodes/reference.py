@@ -1,0 +1,62 @@
+"""The reference robot: drives the scenario's path (u_r, a circle or a sine) or forwards a
+teleop Twist. One command per odometry message, stamped like it (lockstep-friendly)."""
+
+from geometry_msgs.msg import Twist
+
+from ..core.kinematics import finite_command
+from . import qos
+from .common import run_node
+from .robot import RobotNode
+from .wire import stamp_to_ns
+
+OWN = {
+    'source': ('path', "'path': the scenario's reference path; 'teleop': forward teleop_topic"),
+    'teleop_topic': ('teleop/cmd_vel', 'teleop input (geometry_msgs/Twist), source teleop'),
+    'teleop_timeout': (0.5, 'teleop: a Twist older than this [s] is taken as zero'),
+}
+
+
+class ReferenceNode(RobotNode):
+    def __init__(self, **kwargs):
+        super().__init__('reference', OWN, **kwargs)
+        if self.robot != self.sc.reference.name:
+            from ..core.scenario import ScenarioError
+            raise ScenarioError(f'robot: {self.robot!r} is a follower; the reference is '
+                                f'{self.sc.reference.name!r}')
+        if self.cfg['source'] not in ('path', 'teleop'):
+            from ..core.scenario import ScenarioError
+            raise ScenarioError(f"source: expected 'path' or 'teleop', got {self.cfg['source']!r}")
+        self.t0 = None
+        self.teleop = None
+        if self.cfg['source'] == 'teleop':
+            self.create_subscription(Twist, self.cfg['teleop_topic'], self.on_teleop, qos.STREAM)
+
+    def on_teleop(self, msg):
+        u, ok = finite_command((msg.linear.x, msg.angular.z))
+        if not ok:
+            self.get_logger().warn(f'{self.cfg["teleop_topic"]}: non-finite Twist rejected',
+                                   throttle_duration_sec=1.0)
+            return
+        self.teleop = (self.get_clock().now().nanoseconds, u)
+
+    def on_odom(self, msg):
+        ns = stamp_to_ns(msg.header.stamp)
+        if self.t0 is None:
+            self.t0 = ns
+        if self.cfg['source'] == 'path':
+            v, w = self.sc.path.command((ns - self.t0) * 1e-9)
+        else:
+            now = self.get_clock().now().nanoseconds
+            if self.teleop is None or (now - self.teleop[0]) * 1e-9 > self.cfg['teleop_timeout']:
+                v, w = 0.0, 0.0
+            else:
+                v, w = self.teleop[1]
+        self.publish_cmd(ns, v, w)
+
+
+def main(args=None):
+    raise SystemExit(run_node(ReferenceNode, args, 'reference'))
+
+
+if __name__ == '__main__':
+    main()

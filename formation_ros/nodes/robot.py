@@ -1,0 +1,57 @@
+"""What the reference and follower nodes share: their name, odometry in, cmd_vel out."""
+
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from ..core.scenario import ScenarioError
+from . import qos
+from .params import declare_own, declare_scenario
+from .wire import set_stamp
+
+ROBOT_OWN = {
+    'robot': ('', "this robot's name in the scenario; empty: the node's namespace"),
+    'cmd_vel_stamped': (True, 'publish geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+}
+
+
+class RobotNode(Node):
+    """A node for one robot of the scenario, in the robot's namespace."""
+
+    def __init__(self, node_name, own, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.OWN_PARAMETERS = {**ROBOT_OWN, **own}
+        self.sc = declare_scenario(self)
+        self.cfg = declare_own(self, self.OWN_PARAMETERS)
+        name = self.cfg['robot'] or self.get_namespace().strip('/')
+        names = [rb.name for rb in self.sc.robots]
+        if name not in names:
+            raise ScenarioError(f'robot: {name!r} is not one of the scenario robots {names}')
+        self.robot = name
+        self.finished = False
+        self.stamped = self.cfg['cmd_vel_stamped']
+        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
+                                             'cmd_vel', qos.STREAM)
+        self.odom_sub = self.create_subscription(Odometry, 'odom', self.on_odom, qos.STREAM)
+
+    def publish_cmd(self, ns, v, omega):
+        if self.stamped:
+            msg = TwistStamped()
+            set_stamp(msg.header.stamp, ns)
+            msg.header.frame_id = f'{self.robot}/base_link'
+            tw = msg.twist
+        else:
+            msg = tw = Twist()
+        tw.linear.x = float(v)
+        tw.angular.z = float(omega)
+        self.cmd_pub.publish(msg)
+
+    def on_odom(self, msg):
+        raise NotImplementedError
+
+    def on_shutdown(self):
+        """Stop safely: a node that commands motion publishes a zero Twist when it stops."""
+        try:
+            self.publish_cmd(self.get_clock().now().nanoseconds, 0.0, 0.0)
+        except Exception:   # the context may already be gone (SIGINT): nothing to stop
+            pass

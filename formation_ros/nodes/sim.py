@@ -1,0 +1,212 @@
+"""The sim: integrates every robot's unicycle kinematics and stands in for the ceiling camera.
+
+For each robot it subscribes ``<robot>/cmd_vel`` and publishes ``<robot>/odom`` (ground truth,
+frame 'world', the twist is the command applied during the last step). Modes:
+  * lockstep: publishes /clock and step k's odometry, waits until every robot's command for
+    step k has arrived (matched on stamps when commands are stamped), then integrates. A
+    missing command is re-requested (the step is re-published) and, after lockstep_timeout
+    wall seconds, reported and taken as zero.
+  * realtime: a wall timer at ``rate`` Hz integrates with the latest command; a command older
+    than cmd_timeout (sim seconds; 0 disables) is taken as zero.
+"""
+
+import time
+
+import rclpy
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from ..core.kinematics import finite_command, rk4_step
+from ..core.timebase import ns_to_time, step_nanoseconds
+from . import qos
+from .common import run_node, wall_clock
+from .params import declare_own, declare_scenario
+from .wire import make_odometry, set_stamp, stamp_to_ns
+
+OWN = {
+    'mode': ('lockstep', "'lockstep' (wait for every command each step) or 'realtime'"),
+    'rate': (100.0, 'realtime: steps per wall second (dt is then 1/rate)'),
+    'cmd_timeout': (0.5, 'a command older than this [s] is taken as zero; 0 disables'),
+    'cmd_vel_stamped': (True, 'subscribe geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+    'lockstep_timeout': (10.0, 'lockstep: wall seconds to wait for a command before '
+                         'reporting it and taking zero'),
+    'resend_period': (0.5, 'lockstep: wall seconds after which a step is re-published'),
+    'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
+    'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
+                             '(supervisor and the robot itself)'),
+}
+
+
+class SimNode(Node):
+    OWN_PARAMETERS = OWN
+
+    def __init__(self, **kwargs):
+        super().__init__('sim', **kwargs)
+        self.sc = declare_scenario(self)
+        self.cfg = declare_own(self, OWN)
+        if self.cfg['mode'] not in ('lockstep', 'realtime'):
+            from ..core.scenario import ScenarioError
+            raise ScenarioError(f"mode: expected 'lockstep' or 'realtime', got "
+                                f"{self.cfg['mode']!r}")
+        sc = self.sc
+        self.names = [rb.name for rb in sc.robots]
+        self.pose = {rb.name: tuple(rb.pose) for rb in sc.robots}
+        self.applied = {n: (0.0, 0.0) for n in self.names}
+        self.latest = {n: None for n in self.names}        # (ns received, (v, w), stamp ns)
+        self.pending = {}
+        self.lockstep = self.cfg['mode'] == 'lockstep'
+        self.dt = sc.dt if self.lockstep else 1.0 / self.cfg['rate']
+        self.steps = int(round(sc.duration / self.dt))
+        self.k = 0
+        self.started = False
+        self.finished = False
+        self.exit_code = 0
+        self.rejected = 0
+        self.missing = 0
+        self.step_wall = None
+        self.settled_at = None
+        stamped = self.cfg['cmd_vel_stamped']
+        self.odom_pub = {}
+        self.cmd_sub = {}
+        for n in self.names:
+            self.odom_pub[n] = self.create_publisher(Odometry, f'/{n}/odom', qos.STREAM)
+            self.cmd_sub[n] = self.create_subscription(
+                TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
+                lambda msg, n=n: self.on_cmd(n, msg), qos.STREAM)
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+        self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
+                                       clock=wall_clock())
+        self.get_logger().info(
+            f'{sc.name}: {len(self.names)} robots, {self.cfg["mode"]}, dt = {self.dt:g} s, '
+            f'{self.steps} steps')
+
+    # -------------------------------------------------------------- commands
+    def on_cmd(self, name, msg):
+        if self.finished:
+            return
+        if isinstance(msg, TwistStamped):
+            stamp = stamp_to_ns(msg.header.stamp)
+            tw = msg.twist
+        else:
+            stamp = None
+            tw = msg
+        u, ok = finite_command((tw.linear.x, tw.angular.z))
+        if not ok:
+            self.rejected += 1
+            self.get_logger().warn(f'/{name}/cmd_vel: non-finite twist rejected, zero applied',
+                                   throttle_duration_sec=1.0)
+        if self.lockstep:
+            want = step_nanoseconds(self.k, self.dt)
+            if stamp is not None and stamp != want:
+                return              # a command for another step (a resend): ignore
+            if self.started and name not in self.pending:
+                self.pending[name] = u
+                if len(self.pending) == len(self.names):
+                    self.advance()
+        else:
+            self.latest[name] = (self.get_clock().now().nanoseconds, u)
+
+    # -------------------------------------------------------------- stepping
+    def publish_step(self):
+        ns = step_nanoseconds(self.k, self.dt)
+        clk = ClockMsg()
+        set_stamp(clk.clock, ns)
+        self.clock_pub.publish(clk)
+        for n in self.names:
+            v, w = self.applied[n]
+            self.odom_pub[n].publish(make_odometry(n, ns, self.pose[n], v, w))
+        self.step_wall = time.monotonic()
+
+    def integrate(self, commands):
+        for n in self.names:
+            self.pose[n] = rk4_step(self.pose[n], commands[n], self.dt)
+            self.applied[n] = commands[n]
+
+    def advance(self):
+        commands, self.pending = self.pending, {}
+        self.integrate(commands)
+        self.k += 1
+        self.publish_step()
+        if self.k >= self.steps:
+            self.finish()
+
+    def finish(self):
+        self.finished = True
+        self.get_logger().info(
+            f'done: {self.k} steps, t = {ns_to_time(step_nanoseconds(self.k, self.dt)):g} s, '
+            f'{self.rejected} rejected and {self.missing} missing commands')
+
+    def graph_ready(self):
+        for n in self.names:
+            if self.odom_pub[n].get_subscription_count() < self.cfg['expected_subscribers']:
+                return False
+            if self.cmd_sub[n].get_publisher_count() < 1:
+                return False
+        return True
+
+    def on_timer(self):
+        if self.finished:
+            return
+        if not self.lockstep:
+            return self.realtime_step()
+        if not self.started:
+            if not self.graph_ready():
+                self.settled_at = None
+                return
+            if self.settled_at is None:
+                self.settled_at = time.monotonic()
+            if time.monotonic() - self.settled_at < self.cfg['settle_time']:
+                return
+            self.started = True
+            self.get_logger().info('graph matched: step 0')
+            self.publish_step()
+            return
+        waited = time.monotonic() - self.step_wall
+        if waited > self.cfg['lockstep_timeout']:
+            missing = sorted(set(self.names) - set(self.pending))
+            self.get_logger().error(
+                f'step {self.k}: no command from {", ".join(missing)} after '
+                f'{self.cfg["lockstep_timeout"]:g} s; taking zero')
+            self.missing += len(missing)
+            for n in missing:
+                self.pending[n] = (0.0, 0.0)
+            self.advance()
+        elif waited > self.cfg['resend_period']:
+            ns = step_nanoseconds(self.k, self.dt)
+            for n in self.names:
+                v, w = self.applied[n]
+                self.odom_pub[n].publish(make_odometry(n, ns, self.pose[n], v, w))
+            self.step_wall = time.monotonic() - self.cfg['resend_period'] / 2
+
+    def realtime_step(self):
+        if not self.started:
+            self.started = True
+            self.publish_step()
+            return
+        now = self.get_clock().now().nanoseconds
+        timeout = self.cfg['cmd_timeout']
+        commands = {}
+        for n in self.names:
+            last = self.latest[n]
+            if last is None or (timeout > 0 and (now - last[0]) * 1e-9 > timeout):
+                commands[n] = (0.0, 0.0)
+            else:
+                commands[n] = last[1]
+        self.integrate(commands)
+        self.k += 1
+        self.publish_step()
+        if self.k >= self.steps:
+            self.finish()
+
+    def on_shutdown(self):
+        pass
+
+
+def main(args=None):
+    raise SystemExit(run_node(SimNode, args, 'sim'))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,129 @@
+"""The supervisor: the communication range and the priority switching of Fig. 1.
+
+It reads every robot's odometry and, once a step's odometry of all robots is in:
+  1. runs the core's SwitchingLogic (collision check of every pair, lower priority yields);
+  2. relays to each follower, on ``<follower>/neighbor_odom``, the odometry it needs (the
+     reference; in l-l its two leaders) only while that robot is within R_bar of it, and
+     publishes the links that are up on /supervisor/links;
+  3. sends each follower its step's supervision (mode, l-l assignment, what was relayed),
+     publishes every switch on /supervisor/events and each robot's mode on ``<robot>/mode``
+     (both latched).
+"""
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from ..core.collision import robot_distance
+from ..core.switching import SwitchingLogic
+from ..core.timebase import ns_to_time
+from . import qos
+from .common import run_node, wall_clock
+from .params import declare_scenario
+from .wire import make_event, make_links, make_mode, odometry_state, stamp_to_ns
+
+
+class SupervisorNode(Node):
+    OWN_PARAMETERS = {}
+
+    def __init__(self, **kwargs):
+        super().__init__('supervisor', **kwargs)
+        self.sc = sc = declare_scenario(self)
+        self.logic = SwitchingLogic(sc)
+        self.names = [rb.name for rb in sc.robots]
+        self.ref = sc.reference.name
+        self.followers = [rb.name for rb in sc.followers]
+        self.finished = False
+        self.events = []
+        self.inbox = {}
+        self.last = None            # (ns, [(publisher, msg), ...]) of the last step
+        self.links = None
+        self.relay_pub = {n: self.create_publisher(Odometry, f'/{n}/neighbor_odom', qos.STREAM)
+                          for n in self.followers}
+        self.supervision_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/supervision',
+                                                         qos.STREAM) for n in self.followers}
+        self.mode_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/mode', qos.LATCHED)
+                         for n in self.names}
+        self.event_pub = self.create_publisher(DiagnosticArray, '/supervisor/events',
+                                               qos.EVENTS)
+        self.links_pub = self.create_publisher(DiagnosticArray, '/supervisor/links', qos.LATCHED)
+        self.odom_subs = []
+        # subscribe to odometry only once every follower listens: the sim, which waits for
+        # these subscriptions, then starts a graph in which no step's message is lost
+        self.ready_timer = self.create_timer(0.01, self.check_ready, clock=wall_clock())
+        for n in self.names:
+            self.mode_pub[n].publish(make_mode(0, n, None))
+
+    def check_ready(self):
+        for n in self.followers:
+            if self.relay_pub[n].get_subscription_count() < 1 or \
+                    self.supervision_pub[n].get_subscription_count() < 1:
+                return
+        self.ready_timer.cancel()
+        self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom', self.on_odom,
+                                                   qos.STREAM) for n in self.names]
+        self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
+
+    def on_odom(self, msg):
+        ns = stamp_to_ns(msg.header.stamp)
+        name = msg.child_frame_id.split('/', 1)[0]
+        if self.last is not None and ns == self.last[0]:
+            self.inbox.setdefault(ns, {})[name] = msg
+            if len(self.inbox[ns]) == len(self.names):      # a re-published step: resend
+                del self.inbox[ns]
+                for pub, out in self.last[1]:
+                    pub.publish(out)
+            return
+        if self.last is not None and ns < self.last[0]:
+            return
+        self.inbox.setdefault(ns, {})[name] = msg
+        if len(self.inbox[ns]) == len(self.names):
+            self.step(ns, self.inbox.pop(ns))
+            for old in [k for k in self.inbox if k <= ns]:
+                del self.inbox[old]
+
+    def step(self, ns, msgs):
+        sc = self.sc
+        t = ns_to_time(ns)
+        state = {n: odometry_state(m) for n, m in msgs.items()}
+        poses = {n: s[0] for n, s in state.items()}
+        before = dict(self.logic.modes)
+        for ev in self.logic.update(t, poses):
+            self.events.append(ev)
+            self.event_pub.publish(make_event(ns, ev))
+        for n in self.names:
+            if self.logic.modes[n] is not before[n]:
+                self.mode_pub[n].publish(make_mode(ns, n, self.logic.modes[n]))
+        links = {}
+        for i, a in enumerate(self.names):
+            for b in self.names[i + 1:]:
+                dist = robot_distance(poses[a], poses[b])
+                links[(a, b)] = (dist <= sc.R_bar, dist)
+        if self.links is None or any(links[k][0] != self.links[k][0] for k in links):
+            self.links_pub.publish(make_links(ns, links))
+        self.links = links
+        sent = []
+        for n in self.followers:
+            asg = self.logic.modes[n]
+            wanted = [self.ref] + (list(asg.leaders) if asg is not None else [])
+            relayed = []
+            for other in dict.fromkeys(wanted):
+                key = (other, n) if (other, n) in links else (n, other)
+                if links[key][0]:
+                    sent.append((self.relay_pub[n], msgs[other]))
+                    relayed.append(other)
+            sent.append((self.supervision_pub[n], make_mode(ns, n, asg, relayed)))
+        for pub, out in sent:
+            pub.publish(out)
+        self.last = (ns, sent)
+
+    def on_shutdown(self):
+        pass
+
+
+def main(args=None):
+    raise SystemExit(run_node(SupervisorNode, args, 'supervisor'))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,179 @@
+"""Messages <-> core values. Standard message types only, so the pip install needs no
+interface package: poses travel in nav_msgs/Odometry, supervision, modes and events in
+diagnostic_msgs (one DiagnosticStatus each, typed by key; floats as repr, which reads back to
+the same double).
+
+Topic names (relative to a robot's namespace unless absolute) are in README, 'Topics'.
+"""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+
+from ..core.kinematics import quaternion_to_yaw, yaw_to_quaternion
+from ..core.switching import Event, LLAssignment
+from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
+
+WORLD_FRAME = 'world'
+
+
+# ------------------------------------------------------------------ time
+
+def stamp_to_ns(stamp):
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def set_stamp(stamp, ns):
+    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+    return stamp
+
+
+# ------------------------------------------------------------------ odometry
+
+def base_frame(robot):
+    return f'{robot}/base_link'
+
+
+def robot_of(odom):
+    """The robot an Odometry message is about, from its child frame '<robot>/base_link'."""
+    return odom.child_frame_id.split('/', 1)[0]
+
+
+def make_odometry(robot, ns, pose, v, omega):
+    """Odometry of the sim: pose in 'world', twist = the command applied during the last step."""
+    msg = Odometry()
+    set_stamp(msg.header.stamp, ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = base_frame(robot)
+    msg.pose.pose.position.x = pose[0]
+    msg.pose.pose.position.y = pose[1]
+    q = yaw_to_quaternion(pose[2])
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    msg.twist.twist.linear.x = v
+    msg.twist.twist.angular.z = omega
+    return msg
+
+
+def odometry_state(msg):
+    """(pose (x, y, theta), v) from an Odometry message."""
+    p = msg.pose.pose.position
+    o = msg.pose.pose.orientation
+    return (p.x, p.y, quaternion_to_yaw(o.x, o.y, o.z, o.w)), msg.twist.twist.linear.x
+
+
+# ------------------------------------------------------------------ supervision
+
+def _kv(key, value):
+    if isinstance(value, float):
+        value = repr(value)
+    elif isinstance(value, bool):
+        value = 'true' if value else 'false'
+    return KeyValue(key=key, value=str(value))
+
+
+def _values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _array(ns, status):
+    msg = DiagnosticArray()
+    set_stamp(msg.header.stamp, ns)
+    msg.status = [status]
+    return msg
+
+
+def _assignment_values(asg):
+    return [_kv('leader1', asg.leaders[0]), _kv('leader2', asg.leaders[1]),
+            _kv('l13d', float(asg.l_desired[0])), _kv('l23d', float(asg.l_desired[1])),
+            _kv('t_start', float(asg.t_start)), _kv('case', asg.case),
+            _kv('design', asg.design), _kv('target_x', float(asg.target[0])),
+            _kv('target_y', float(asg.target[1])), _kv('target_in_area', asg.target_in_area),
+            _kv('theta_a', float(asg.theta_a)), _kv('theta_b', float(asg.theta_b))]
+
+
+def make_mode(ns, robot, assignment, relayed=None):
+    """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment); ``relayed``: the
+    robots whose odometry the supervisor relayed to it for this step (supervision only)."""
+    st = DiagnosticStatus(level=DiagnosticStatus.OK, name=robot,
+                          message='vr' if assignment is None else 'll')
+    if assignment is not None:
+        st.values = _assignment_values(assignment)
+    if relayed is not None:
+        st.values.append(_kv('relayed', ','.join(relayed)))
+    return _array(ns, st)
+
+
+def parse_mode(msg):
+    """(stamp ns, LLAssignment or None, relayed names or None) from make_mode's message."""
+    st = msg.status[0]
+    vals = _values(st)
+    relayed = None
+    if 'relayed' in vals:
+        relayed = [n for n in vals['relayed'].split(',') if n]
+    asg = None
+    if st.message == 'll':
+        asg = LLAssignment(
+            robot=st.name, leaders=(vals['leader1'], vals['leader2']),
+            l_desired=(float(vals['l13d']), float(vals['l23d'])),
+            t_start=float(vals['t_start']), case=vals['case'], design=vals['design'],
+            target=(float(vals['target_x']), float(vals['target_y'])),
+            target_in_area=vals['target_in_area'] == 'true',
+            theta_a=float(vals['theta_a']), theta_b=float(vals['theta_b']))
+    return stamp_to_ns(msg.header.stamp), asg, relayed
+
+
+def make_event(ns, event):
+    """One switch or other mode change; the rows of Table 1 have message 'switch_to_ll'."""
+    level = DiagnosticStatus.WARN if event.kind == 'unresolved' else DiagnosticStatus.OK
+    st = DiagnosticStatus(level=level, name=event.robot, message=event.kind)
+    vals = [_kv('t', float(event.t)), _kv('other', event.other)]
+    if event.leaders:
+        vals += [_kv('leader1', event.leaders[0]), _kv('leader2', event.leaders[1]),
+                 _kv('l13d', float(event.l_desired[0])), _kv('l23d', float(event.l_desired[1])),
+                 _kv('case', event.case), _kv('design', event.design),
+                 _kv('target_x', float(event.target[0])), _kv('target_y', float(event.target[1])),
+                 _kv('target_in_area', event.target_in_area),
+                 _kv('theta_a', float(event.theta_a)), _kv('theta_b', float(event.theta_b))]
+    if event.l_final:
+        vals += [_kv('l13', float(event.l_final[0])), _kv('l23', float(event.l_final[1])),
+                 _kv('l_error', float(event.l_error))]
+    st.values = vals
+    return _array(ns, st)
+
+
+def parse_event(msg):
+    """The core Event back from make_event's message."""
+    st = msg.status[0]
+    v = _values(st)
+    kw = {}
+    if 'leader1' in v:
+        kw = dict(leaders=(v['leader1'], v['leader2']),
+                  l_desired=(float(v['l13d']), float(v['l23d'])), case=v['case'],
+                  design=v['design'], target=(float(v['target_x']), float(v['target_y'])),
+                  target_in_area=v['target_in_area'] == 'true',
+                  theta_a=float(v['theta_a']), theta_b=float(v['theta_b']))
+    if 'l13' in v:
+        kw.update(l_final=(float(v['l13']), float(v['l23'])), l_error=float(v['l_error']))
+    return Event(kind=st.message, t=float(v['t']), robot=st.name, other=v.get('other', ''),
+                 **kw)
+
+
+def make_links(ns, links):
+    """Which links are up: one status per pair, OK when up, WARN when down, with distance."""
+    msg = DiagnosticArray()
+    set_stamp(msg.header.stamp, ns)
+    for (a, b), (up, dist) in links.items():
+        msg.status.append(DiagnosticStatus(
+            level=DiagnosticStatus.OK if up else DiagnosticStatus.WARN, name=f'{a}-{b}',
+            message='up' if up else 'down', values=[_kv('distance', float(dist))]))
+    return msg
+
+
+def parse_links(msg):
+    return {st.name: st.message == 'up' for st in msg.status}
+
+
+def finite(*values):
+    return all(math.isfinite(x) for x in values)

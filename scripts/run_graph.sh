@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# Run a scenario through the ROS 2 node graph, one process per robot plus the supervisor and
+# the sim, and print the collision table the supervisor published.
+# Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
+#                             [--out DIR] [-p name:=value ...]
+# SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
+# process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
+set -uo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$here/env.sh"
+
+scenario=paper_outside
+if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi
+dt=0.001; duration=""; mode=lockstep; out=""; extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --dt) dt="$2"; shift 2 ;;
+    --duration) duration="$2"; shift 2 ;;
+    --mode) mode="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    -p) extra+=(-p "$2"); shift 2 ;;
+    *) echo "run_graph: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+
+float() { python -c 'import sys; print(float(sys.argv[1]))' "$1"; }  # ROS params are typed
+dt="$(float "$dt")" || exit 2
+[ -n "$duration" ] && { duration="$(float "$duration")" || exit 2; }
+config="$(python -c 'import sys; from formation_ros.paths import resolve_config; print(resolve_config(sys.argv[1]))' "$scenario")" || exit 2
+robots=($(formation robots "$config")) || exit 2
+name="$(basename "${config%.*}")"
+out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"
+mkdir -p "$out"
+export ROS_LOG_DIR="$out/ros_log"
+
+params=(--ros-args --params-file "$config" -p "dt:=$dt" "${extra[@]}")
+[ -n "$duration" ] && params+=(-p "duration:=$duration")
+simtime=(-p use_sim_time:=true)
+[ "$mode" = realtime ] && simtime=(-p use_sim_time:=false)
+
+launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the installed exe
+  local exe="$1" log="$2"; shift 2
+  if command -v ros2 >/dev/null 2>&1; then
+    ros2 run formation_ros "$exe" "$@" >"$out/$log.log" 2>&1 &
+  else
+    "$(command -v "$exe")" "$@" >"$out/$log.log" 2>&1 &
+  fi
+  pids+=($!); labels+=("$log")
+}
+
+pids=(); labels=()
+stop_all() {
+  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
+}
+trap 'stop_all; exit 130' INT TERM
+
+echo "formation_ros: $name through the node graph ($mode, dt = $dt s), domain $ROS_DOMAIN_ID"
+echo "formation_ros: output in $out"
+launch supervisor supervisor "${params[@]}" "${simtime[@]}"
+for r in "${robots[@]}"; do
+  if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
+  launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"
+done
+launch sim sim "${params[@]}" -p "mode:=$mode"
+sim_pid=${pids[-1]}
+
+# lockstep: the sim reports the end by exiting; every other process must still be alive
+status=0
+while kill -0 "$sim_pid" 2>/dev/null; do
+  for i in "${!pids[@]}"; do
+    if ! kill -0 "${pids[$i]}" 2>/dev/null && [ "${pids[$i]}" != "$sim_pid" ]; then
+      wait "${pids[$i]}"; rc=$?
+      echo "formation_ros: ${labels[$i]} exited early with $rc (see $out/${labels[$i]}.log)" >&2
+      tail -n 5 "$out/${labels[$i]}.log" >&2
+      status=1; kill -INT "$sim_pid" 2>/dev/null
+      break 2
+    fi
+  done
+  sleep 0.2
+done
+wait "$sim_pid"; sim_rc=$?
+[ "$sim_rc" -ne 0 ] && { echo "formation_ros: sim exited with $sim_rc" >&2; tail -n 5 "$out/sim.log" >&2; status=1; }
+
+if [ "$status" -eq 0 ]; then
+  formation events --json "$out/events.json" \
+    --title "Collision information ($name; node graph, $mode, dt = $dt s, published by the supervisor)" \
+    || status=1
+fi
+stop_all
+for i in "${!pids[@]}"; do
+  [ "${pids[$i]}" = "$sim_pid" ] && continue
+  wait "${pids[$i]}"; rc=$?
+  if [ "$rc" -ne 0 ]; then
+    echo "formation_ros: ${labels[$i]} exited with $rc (see $out/${labels[$i]}.log)" >&2
+    status=1
+  fi
+done
+grep -h "done:" "$out/sim.log" | sed 's/^.*\[sim\]: /sim: /'
+exit "$status"

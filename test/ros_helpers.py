@@ -1,0 +1,58 @@
+"""Helpers for node tests: a fresh Context and domain per test, spin_once loops only."""
+
+import itertools
+import os
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+_counter = itertools.count()
+
+
+def fresh_domain():
+    """A domain id no other test of this or a parallel run is likely to use."""
+    return 100 + (os.getpid() * 13 + next(_counter)) % 120
+
+
+class RosTest:
+    """A context initialised with ``args`` on its own domain, an executor, and teardown."""
+
+    def __init__(self, args=()):
+        self.ctx = rclpy.Context()
+        rclpy.init(args=list(args), context=self.ctx, domain_id=fresh_domain())
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.nodes = []
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, predicate, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self):
+        self.executor.shutdown(timeout_sec=1.0)
+        for n in reversed(self.nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def params_args(path, **params):
+    args = ['--ros-args', '--params-file', path]
+    for k, v in params.items():
+        args += ['-p', f'{k}:={v}']
+    return args

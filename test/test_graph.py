@@ -1,0 +1,56 @@
+"""The whole node graph: in one process it equals the offline runner; as separate processes
+started by the shell script it runs and ends cleanly."""
+
+import os
+import re
+import subprocess
+
+import pytest
+
+from formation_ros.core.scenario import load_scenario
+from formation_ros.graph import run_in_process
+from formation_ros.runner import run_scenario
+
+from conftest import config_path
+from ros_helpers import fresh_domain
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_lockstep_graph_in_one_process_equals_the_offline_runner():
+    path = config_path('paper_outside')
+    dt = 0.002
+    sim, sup, _ = run_in_process(path, [('dt', dt), ('duration', 12.0)],
+                                 domain_id=fresh_domain(), timeout=300)
+    assert sim.finished and sim.missing == 0 and sim.rejected == 0
+    offline = run_scenario(load_scenario(path, [('dt', dt), ('duration', 12.0)]))
+    graph = [e.as_dict() for e in sup.events]
+    assert len(graph) == len(offline['events']) >= 8
+    for g, o in zip(graph, offline['events']):
+        assert (g['kind'], g['robot'], g['leaders'], g['case']) == \
+            (o['kind'], o['robot'], o['leaders'], o['case'])
+        assert g['t'] == pytest.approx(o['t'], abs=1e-9)
+        assert g['l_desired'] == pytest.approx(o['l_desired'], abs=1e-9)
+        if o['l_error'] is not None:
+            assert g['l_error'] == pytest.approx(o['l_error'], abs=1e-9)
+    for name, pose in sim.pose.items():
+        assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
+                                         abs=1e-9)
+
+
+def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    out = tmp_path / 'run'
+    proc = subprocess.run(
+        ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), 'paper_outside',
+         '--dt', '0.002', '--duration', '1.0', '--out', str(out)],
+        capture_output=True, text=True, timeout=180, env=env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = re.findall(r'^\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\w+)$', proc.stdout,
+                      re.M)
+    assert rows and rows[0][1] == '0.3920' and rows[0][4] == 'outside'
+    for name in ('sim', 'supervisor', 'reference', 'follower1', 'follower2'):
+        assert (out / f'{name}.log').exists()
+    assert 'done: 500 steps' in (out / 'sim.log').read_text()
+    assert 'Traceback' not in proc.stderr
