@@ -47,7 +47,8 @@ def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0):
     rclpy.init(args=ros_args(params_file, overrides), context=ctx, **kwargs)
     nodes, executor = [], None
     try:
-        nodes = build_graph(ctx, [rb.name for rb in sc.robots], sc.reference.name)
+        nodes = build_graph(ctx, [rb.name for rb in sc.robots], sc.reference.name,
+                            sim_time=sc.mode == 'lockstep')
         # one executor for many nodes: the EventsExecutor is 2.3x faster here
         executor = make_executor(ctx, default='events')
         for n in nodes:

@@ -7,15 +7,18 @@ PACKAGE = 'formation_ros'
 
 
 def share_directories():
-    """Candidate share/formation_ros folders: ament index, this prefix, the source tree."""
+    """Candidate share/formation_ros folders: a source checkout this code runs from (an
+    editable install), the ament index, this prefix."""
     dirs = []
+    src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if os.path.isfile(os.path.join(src, 'package.xml')):
+        dirs.append(src)
     try:
         from ament_index_python.packages import get_package_share_directory
         dirs.append(get_package_share_directory(PACKAGE))
     except Exception:   # not installed through an ament index: try the others
         pass
     dirs.append(os.path.join(sys.prefix, 'share', PACKAGE))
-    dirs.append(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     return dirs
 
 

@@ -33,7 +33,7 @@ out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$out"
 export ROS_LOG_DIR="$out/ros_log"
 
-params=(--ros-args --params-file "$config" -p "dt:=$dt" "${extra[@]}")
+params=(--ros-args --params-file "$config" -p "dt:=$dt" -p "mode:=$mode" "${extra[@]}")
 [ -n "$duration" ] && params+=(-p "duration:=$duration")
 simtime=(-p use_sim_time:=true)
 [ "$mode" = realtime ] && simtime=(-p use_sim_time:=false)
@@ -61,7 +61,7 @@ for r in "${robots[@]}"; do
   if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
   launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"
 done
-launch sim sim "${params[@]}" -p "mode:=$mode"
+launch sim sim "${params[@]}"
 sim_pid=${pids[-1]}
 
 # lockstep: the sim reports the end by exiting; every other process must still be alive

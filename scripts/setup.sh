@@ -14,6 +14,9 @@ if ! cmp -s "$ROOT/requirements.txt" "$stamp" 2>/dev/null; then
   "$VENV/bin/python" -m pip install -q -r "$ROOT/requirements.txt"
   cp "$ROOT/requirements.txt" "$stamp"
 fi
+# a plain (not editable) install, as a user makes it: the executables, and data_files (the
+# ament index marker, package.xml, config/) in the venv's share/. Re-run after every change
+# (scripts/test.sh does) so the executables run this checkout's code.
 "$VENV/bin/python" -m pip install -q --no-deps --force-reinstall "$ROOT" >/dev/null 2>&1 \
   || "$VENV/bin/python" -m pip install --no-deps --force-reinstall "$ROOT"
 echo "formation_ros: set up in $VENV"

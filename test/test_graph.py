@@ -54,3 +54,18 @@ def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path):
         assert (out / f'{name}.log').exists()
     assert 'done: 500 steps' in (out / 'sim.log').read_text()
     assert 'Traceback' not in proc.stderr
+
+
+def test_realtime_graph_runs_on_wall_clock_timers():
+    path = config_path('paper_outside')
+    sim, sup, wall = run_in_process(path, [('mode', 'realtime'), ('rate', 50.0),
+                                           ('duration', 2.0)], domain_id=fresh_domain(),
+                                    timeout=60)
+    assert sim.finished and sim.k == 100
+    assert 1.5 < wall < 4.0                      # paced by the wall clock, not as fast as it can
+    kinds = [e.kind for e in sup.events]
+    assert 'switch_to_ll' in kinds               # Table 1's first collision, at ~0.39 s
+    first = next(e for e in sup.events if e.kind == 'switch_to_ll')
+    assert first.robot == 'follower2' and first.leaders == ('reference', 'follower1')
+    # the reference drove at 5 m/s along +y
+    assert sim.pose['reference'][1] == pytest.approx(5.0 * 2.0, rel=0.05)

@@ -62,7 +62,12 @@ SCENARIO_PARAMETERS = {
                          low=0.0),
     'dt': Param('double', 'Sampling and integration step [s]', 1e-4, low=0.0),
     'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
+    'mode': Param('string', "Node graph only: 'lockstep' (the sim waits for every command) "
+                  "or 'realtime' (wall-clock timers at rate)", 'lockstep'),
+    'rate': Param('double', 'Node graph only, realtime: control and sim rate [Hz]', 100.0,
+                  low=0.0),
 }
+MODES = ('lockstep', 'realtime')
 
 # Parameters of each robot, under its name.
 ROBOT_PARAMETERS = {
@@ -132,6 +137,8 @@ class Scenario:
     omega_bound: float
     dt: float
     duration: float
+    mode: str
+    rate: float
     params: dict
 
     @property
@@ -173,7 +180,9 @@ def flatten(tree, prefix=''):
 
 
 def read_parameter_file(path):
-    """The flat ``ros__parameters`` of a ROS 2 parameter file (``/**`` or any one node)."""
+    """The flat scenario parameters of a ROS 2 parameter file: its ``/**`` entry (or its only
+    entry). Entries for one node (``/sim:``, ``/follower1/follower:``) are that node's own
+    and are left to it."""
     with open(path, encoding='utf-8') as f:
         doc = yaml.safe_load(f)
     if not isinstance(doc, dict):
@@ -183,7 +192,8 @@ def read_parameter_file(path):
     for node, body in doc.items():
         if not isinstance(body, dict) or 'ros__parameters' not in body:
             raise ScenarioError(f'{path}: entry {node!r} has no ros__parameters mapping')
-        flat.update(flatten(body['ros__parameters']))
+        if node == '/**' or len(doc) == 1:
+            flat.update(flatten(body['ros__parameters']))
     return flat
 
 
@@ -298,6 +308,8 @@ def scenario_from_parameters(flat):
         check_exponent(val['p'], val['q'], name='p, q')
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
+    if val['mode'] not in MODES:
+        raise ScenarioError(f"mode: expected one of {MODES}, got {val['mode']!r}")
     if val['target_design'] not in TARGET_DESIGNS:
         raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
                             f"{val['target_design']!r}")
@@ -385,4 +397,4 @@ def scenario_from_parameters(flat):
         target_design=val['target_design'], l_desired=l_desired,
         target_margin=val['target_margin'], singular_threshold=val['singular_threshold'],
         v_bound=val['v_bound'], omega_bound=val['omega_bound'], dt=val['dt'],
-        duration=val['duration'], params=used)
+        duration=val['duration'], mode=val['mode'], rate=val['rate'], params=used)

@@ -42,7 +42,12 @@ def run_node(factory, args=None, name='node'):
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not getattr(node, 'finished', False):
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                if rclpy.ok():
+                    raise
+                break       # a callback raced the SIGINT/SIGTERM shutdown: we are stopping
         code = getattr(node, 'exit_code', 0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

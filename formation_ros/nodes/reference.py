@@ -28,6 +28,8 @@ class ReferenceNode(RobotNode):
             raise ScenarioError(f"source: expected 'path' or 'teleop', got {self.cfg['source']!r}")
         self.t0 = None
         self.teleop = None
+        if self.sc.mode == 'realtime':
+            self.create_timer(1.0 / self.sc.rate, self.on_timer)
         if self.cfg['source'] == 'teleop':
             self.create_subscription(Twist, self.cfg['teleop_topic'], self.on_teleop, qos.STREAM)
 
@@ -40,7 +42,15 @@ class ReferenceNode(RobotNode):
         self.teleop = (self.get_clock().now().nanoseconds, u)
 
     def on_odom(self, msg):
-        ns = stamp_to_ns(msg.header.stamp)
+        """Lockstep: one command per odometry message, stamped like it."""
+        if self.sc.mode == 'lockstep':
+            self.drive(stamp_to_ns(msg.header.stamp))
+
+    def on_timer(self):
+        """Realtime: a command every period, on the node's clock."""
+        self.drive(self.get_clock().now().nanoseconds)
+
+    def drive(self, ns):
         if self.t0 is None:
             self.t0 = ns
         if self.cfg['source'] == 'path':

@@ -19,15 +19,13 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..core.kinematics import finite_command, rk4_step
-from ..core.timebase import ns_to_time, step_nanoseconds
+from ..core.timebase import step_nanoseconds
 from . import qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
 from .wire import make_odometry, set_stamp, stamp_to_ns
 
 OWN = {
-    'mode': ('lockstep', "'lockstep' (wait for every command each step) or 'realtime'"),
-    'rate': (100.0, 'realtime: steps per wall second (dt is then 1/rate)'),
     'cmd_timeout': (0.5, 'a command older than this [s] is taken as zero; 0 disables'),
     'cmd_vel_stamped': (True, 'subscribe geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
     'lockstep_timeout': (10.0, 'lockstep: wall seconds to wait for a command before '
@@ -46,18 +44,14 @@ class SimNode(Node):
         super().__init__('sim', **kwargs)
         self.sc = declare_scenario(self)
         self.cfg = declare_own(self, OWN)
-        if self.cfg['mode'] not in ('lockstep', 'realtime'):
-            from ..core.scenario import ScenarioError
-            raise ScenarioError(f"mode: expected 'lockstep' or 'realtime', got "
-                                f"{self.cfg['mode']!r}")
         sc = self.sc
         self.names = [rb.name for rb in sc.robots]
         self.pose = {rb.name: tuple(rb.pose) for rb in sc.robots}
         self.applied = {n: (0.0, 0.0) for n in self.names}
         self.latest = {n: None for n in self.names}        # (ns received, (v, w), stamp ns)
         self.pending = {}
-        self.lockstep = self.cfg['mode'] == 'lockstep'
-        self.dt = sc.dt if self.lockstep else 1.0 / self.cfg['rate']
+        self.lockstep = sc.mode == 'lockstep'
+        self.dt = sc.dt if self.lockstep else 1.0 / sc.rate
         self.steps = int(round(sc.duration / self.dt))
         self.k = 0
         self.started = False
@@ -79,7 +73,7 @@ class SimNode(Node):
         self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
                                        clock=wall_clock())
         self.get_logger().info(
-            f'{sc.name}: {len(self.names)} robots, {self.cfg["mode"]}, dt = {self.dt:g} s, '
+            f'{sc.name}: {len(self.names)} robots, {sc.mode}, dt = {self.dt:g} s, '
             f'{self.steps} steps')
 
     # -------------------------------------------------------------- commands
@@ -110,10 +104,13 @@ class SimNode(Node):
 
     # -------------------------------------------------------------- stepping
     def publish_step(self):
-        ns = step_nanoseconds(self.k, self.dt)
-        clk = ClockMsg()
-        set_stamp(clk.clock, ns)
-        self.clock_pub.publish(clk)
+        if self.lockstep:
+            ns = step_nanoseconds(self.k, self.dt)
+            clk = ClockMsg()
+            set_stamp(clk.clock, ns)
+            self.clock_pub.publish(clk)
+        else:                       # realtime: the ground truth is stamped with the wall
+            ns = self.get_clock().now().nanoseconds
         for n in self.names:
             v, w = self.applied[n]
             self.odom_pub[n].publish(make_odometry(n, ns, self.pose[n], v, w))
@@ -135,7 +132,7 @@ class SimNode(Node):
     def finish(self):
         self.finished = True
         self.get_logger().info(
-            f'done: {self.k} steps, t = {ns_to_time(step_nanoseconds(self.k, self.dt)):g} s, '
+            f'done: {self.k} steps, t = {self.k * self.dt:g} s, '
             f'{self.rejected} rejected and {self.missing} missing commands')
 
     def graph_ready(self):

@@ -36,6 +36,7 @@ class SupervisorNode(Node):
         self.finished = False
         self.events = []
         self.inbox = {}
+        self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
         self.links = None
         self.relay_pub = {n: self.create_publisher(Odometry, f'/{n}/neighbor_odom', qos.STREAM)
@@ -60,11 +61,24 @@ class SupervisorNode(Node):
                     self.supervision_pub[n].get_subscription_count() < 1:
                 return
         self.ready_timer.cancel()
-        self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom', self.on_odom,
-                                                   qos.STREAM) for n in self.names]
+        lockstep = self.sc.mode == 'lockstep'
+        self.odom_subs = [self.create_subscription(
+            Odometry, f'/{n}/odom', self.on_odom if lockstep else self.on_odom_realtime,
+            qos.STREAM) for n in self.names]
+        if not lockstep:
+            self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
 
+    def on_odom_realtime(self, msg):
+        self.latest[msg.child_frame_id.split('/', 1)[0]] = msg
+
+    def on_timer(self):
+        """Realtime: a step at every period with the newest odometry of every robot."""
+        if len(self.latest) == len(self.names):
+            self.step(self.get_clock().now().nanoseconds, dict(self.latest))
+
     def on_odom(self, msg):
+        """Lockstep: a step once the odometry of every robot for one stamp is in."""
         ns = stamp_to_ns(msg.header.stamp)
         name = msg.child_frame_id.split('/', 1)[0]
         if self.last is not None and ns == self.last[0]:
