@@ -29,6 +29,7 @@ setup(
             'supervisor = formation_ros.nodes.supervisor:main',
             'reference = formation_ros.nodes.reference:main',
             'follower = formation_ros.nodes.follower:main',
+            'recorder = formation_ros.bag.recorder:main',
         ],
     },
 )

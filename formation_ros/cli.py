@@ -82,6 +82,34 @@ def cmd_events(args):
     return 0
 
 
+def cmd_report(args):
+    from .report.report import make_report
+    out, text = make_report(args.run, args.out)
+    print(text)
+    print(f'report and figures in {out}')
+    return 0
+
+
+def cmd_bag_recover(args):
+    from .bag.recover import recover
+    counts = recover(args.path)
+    total = sum(counts.values())
+    print(f'recovered {total} messages on {len(counts)} topics into {args.path} '
+          '(the damaged file is kept as *.mcap.damaged)')
+    return 0
+
+
+def cmd_bag_info(args):
+    from .bag.reader import read_bag
+    run = read_bag(args.path)
+    for topic, n in sorted(run['counts'].items()):
+        print(f'{n:>8}  {topic}')
+    t = run['trajectory']['t']
+    if t:
+        print(f'steps with every robot: {len(t)}, t = {t[0]:g} .. {t[-1]:g} s')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='formation', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
@@ -104,6 +132,19 @@ def build_parser():
     ev.add_argument('--title', default='Collision information (published by the supervisor)')
     ev.add_argument('--json', metavar='FILE', help='also write the events as JSON')
     ev.set_defaults(func=cmd_events)
+    rp = sub.add_parser('report', help='table, verdict and figures from a bag, a run folder or '
+                        'an offline JSON')
+    rp.add_argument('run', help='run folder (with bag/), bag folder, .mcap or formation run JSON')
+    rp.add_argument('--out', help='output folder (default: <run>/report)')
+    rp.set_defaults(func=cmd_report)
+    bag = sub.add_parser('bag', help='bag tools')
+    bsub = bag.add_subparsers(dest='bag_command', required=True)
+    rc = bsub.add_parser('recover', help='rebuild a bag a crash left without metadata.yaml')
+    rc.add_argument('path', help='bag folder or .mcap')
+    rc.set_defaults(func=cmd_bag_recover)
+    bi = bsub.add_parser('info', help='message counts of a bag')
+    bi.add_argument('path')
+    bi.set_defaults(func=cmd_bag_info)
     rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
     rb.add_argument('config')
     rb.set_defaults(func=cmd_robots)
@@ -114,7 +155,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ScenarioError, FileNotFoundError, ValueError) as exc:
+    except (ScenarioError, FileNotFoundError, ValueError, RuntimeError, OSError) as exc:
         print(f'formation: error: {exc}', file=sys.stderr)
         return 2
 

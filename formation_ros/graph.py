@@ -21,23 +21,30 @@ def ros_args(params_file, overrides=()):
     return args
 
 
-def build_graph(context, robots, reference, sim_time=True):
+def build_graph(context, robots, reference, sim_time=True, record=None):
     """Nodes of every robot, the supervisor and the sim, bound to ``context``; all but the
-    sim (the clock's source) on sim time."""
+    sim (the clock's source) on sim time. ``record``: a bag folder to record into."""
     st = [Parameter('use_sim_time', value=sim_time)]
-    nodes = [SupervisorNode(context=context, parameter_overrides=st)]
+    nodes = []
+    if record is not None:
+        from .bag.recorder import RecorderNode
+        nodes.append(RecorderNode(context=context,
+                                  parameter_overrides=[Parameter('output', value=str(record))]))
+    nodes.append(SupervisorNode(context=context, parameter_overrides=st))
     for name in robots:
         cls = ReferenceNode if name == reference else FollowerNode
         nodes.append(cls(context=context, namespace=name, parameter_overrides=st))
-    nodes.append(SimNode(context=context))
+    nodes.append(SimNode(context=context, parameter_overrides=[
+        Parameter('wait_for_recorder', value=record is not None)]))
     return nodes
 
 
-def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0):
-    """Run a scenario through the node graph in this process until the sim is done.
+def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, record=None):
+    """Run a scenario through the node graph in this process until the sim is done,
+    recording into the bag folder ``record`` if given.
 
     Returns (sim, supervisor, wall seconds of the stepping). Every node and the context are
-    torn down before it returns.
+    torn down (the bag finalized) before it returns.
     """
     from .core.scenario import load_scenario
     import yaml
@@ -48,12 +55,13 @@ def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0):
     nodes, executor = [], None
     try:
         nodes = build_graph(ctx, [rb.name for rb in sc.robots], sc.reference.name,
-                            sim_time=sc.mode == 'lockstep')
+                            sim_time=sc.mode == 'lockstep', record=record)
         # one executor for many nodes: the EventsExecutor is 2.3x faster here
         executor = make_executor(ctx, default='events')
         for n in nodes:
             executor.add_node(n)
-        sim, sup = nodes[-1], nodes[0]
+        sim = nodes[-1]
+        sup = next(n for n in nodes if isinstance(n, SupervisorNode))
         deadline = time.monotonic() + timeout
         t_start = None
         while not sim.finished:
@@ -72,5 +80,6 @@ def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0):
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         for n in reversed(nodes):
+            n.on_shutdown()
             n.destroy_node()
         rclpy.try_shutdown(context=ctx)

@@ -2,7 +2,8 @@
 # Run a scenario through the ROS 2 node graph, one process per robot plus the supervisor and
 # the sim, and print the collision table the supervisor published.
 # Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
-#                             [--out DIR] [-p name:=value ...]
+#                             [--out DIR] [--no-record] [-p name:=value ...]
+# Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record.
 # SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
@@ -11,13 +12,14 @@ source "$here/env.sh"
 
 scenario=paper_outside
 if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi
-dt=0.001; duration=""; mode=lockstep; out=""; extra=()
+dt=0.002; duration=""; mode=lockstep; out=""; record=1; extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --dt) dt="$2"; shift 2 ;;
     --duration) duration="$2"; shift 2 ;;
     --mode) mode="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
+    --no-record) record=0; shift ;;
     -p) extra+=(-p "$2"); shift 2 ;;
     *) echo "run_graph: unknown option $1" >&2; exit 2 ;;
   esac
@@ -49,19 +51,34 @@ launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the inst
 }
 
 pids=(); labels=()
-stop_all() {
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
+rec_pid=""
+stop_all() {   # every process but the recorder, which stops last to keep the final messages
+  for p in "${pids[@]}"; do [ "$p" != "$rec_pid" ] && kill -INT "$p" 2>/dev/null; done
 }
-trap 'stop_all; exit 130' INT TERM
+stop_recorder() {
+  [ -n "$rec_pid" ] || return 0
+  kill -INT "$rec_pid" 2>/dev/null; wait "$rec_pid"; local rc=$?
+  if [ "$rc" -ne 0 ]; then
+    echo "formation_ros: recorder exited with $rc (see $out/recorder.log)" >&2; return 1
+  fi
+  echo "formation_ros: bag in $out/bag ($(grep -ho 'finalized: [0-9]* messages' "$out/recorder.log"))"
+}
+trap 'stop_all; stop_recorder; exit 130' INT TERM
 
 echo "formation_ros: $name through the node graph ($mode, dt = $dt s), domain $ROS_DOMAIN_ID"
 echo "formation_ros: output in $out"
+simargs=()
+if [ "$record" -eq 1 ]; then
+  launch recorder recorder "${params[@]}" -p "output:=$out/bag"
+  rec_pid=${pids[-1]}
+  simargs=(-p wait_for_recorder:=true)
+fi
 launch supervisor supervisor "${params[@]}" "${simtime[@]}"
 for r in "${robots[@]}"; do
   if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
   launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"
 done
-launch sim sim "${params[@]}"
+launch sim sim "${params[@]}" "${simargs[@]}"
 sim_pid=${pids[-1]}
 
 # lockstep: the sim reports the end by exiting; every other process must still be alive
@@ -89,11 +106,13 @@ fi
 stop_all
 for i in "${!pids[@]}"; do
   [ "${pids[$i]}" = "$sim_pid" ] && continue
+  [ "${pids[$i]}" = "$rec_pid" ] && continue
   wait "${pids[$i]}"; rc=$?
   if [ "$rc" -ne 0 ]; then
     echo "formation_ros: ${labels[$i]} exited with $rc (see $out/${labels[$i]}.log)" >&2
     status=1
   fi
 done
+stop_recorder || status=1
 grep -h "done:" "$out/sim.log" | sed 's/^.*\[sim\]: /sim: /'
 exit "$status"

@@ -20,9 +20,10 @@ def fresh_domain():
 class RosTest:
     """A context initialised with ``args`` on its own domain, an executor, and teardown."""
 
-    def __init__(self, args=()):
+    def __init__(self, args=(), domain=None):
         self.ctx = rclpy.Context()
-        rclpy.init(args=list(args), context=self.ctx, domain_id=fresh_domain())
+        self.domain = fresh_domain() if domain is None else domain
+        rclpy.init(args=list(args), context=self.ctx, domain_id=self.domain)
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.nodes = []
 

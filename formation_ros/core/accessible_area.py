@@ -118,3 +118,23 @@ def auto_target(reference, leader1, leader2, robot3_point, formation_target, R_b
     k = int(np.argmin(cost))
     return (float(px[k]), float(py[k]))
 
+
+
+def accessible_area_polygon(reference, leader1, leader2, robot3_point, R_bar, n=120):
+    """Boundary of the accessible area as a closed polygon [(x, y), ...]: the arc of the
+    disk of radius R_bar about the reference on robot 3's side of the singular line, closed
+    by the line's chord. Empty if the line misses the disk's side robot 3 is on."""
+    ang = np.linspace(0.0, TWO_PI, n, endpoint=False)
+    rim = np.stack([reference[0] + R_bar * np.cos(ang), reference[1] + R_bar * np.sin(ang)], 1)
+    side3 = side_of_line(leader1, leader2, robot3_point)
+    if side3 == 0.0:
+        return []
+    bx, by = leader2[0] - leader1[0], leader2[1] - leader1[1]
+    keep = (bx * (rim[:, 1] - leader1[1]) - by * (rim[:, 0] - leader1[0])) * side3 > 0.0
+    if not keep.any():
+        return []
+    # rotate so that the kept arc is contiguous, then close it along the chord
+    start = int(np.argmax(~keep & np.roll(keep, -1))) + 1 if not keep.all() else 0
+    order = np.roll(np.arange(n), -start)
+    pts = [tuple(rim[i]) for i in order if keep[i]]
+    return pts + [pts[0]]

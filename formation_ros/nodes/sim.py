@@ -17,6 +17,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Bool
 
 from ..core.kinematics import finite_command, rk4_step
 from ..core.timebase import step_nanoseconds
@@ -34,6 +35,8 @@ OWN = {
     'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
     'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
                              '(supervisor and the robot itself)'),
+    'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
+                          'and its odometry subscriptions before step 0'),
 }
 
 
@@ -70,6 +73,10 @@ class SimNode(Node):
                 TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
                 lambda msg, n=n: self.on_cmd(n, msg), qos.STREAM)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+        self.recorder_ready = not self.cfg['wait_for_recorder']
+        if not self.recorder_ready:
+            self.create_subscription(Bool, '/recorder/ready', self.on_recorder_ready,
+                                     qos.LATCHED)
         self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
                                        clock=wall_clock())
         self.get_logger().info(
@@ -135,9 +142,15 @@ class SimNode(Node):
             f'done: {self.k} steps, t = {self.k * self.dt:g} s, '
             f'{self.rejected} rejected and {self.missing} missing commands')
 
+    def on_recorder_ready(self, msg):
+        self.recorder_ready = self.recorder_ready or msg.data
+
     def graph_ready(self):
+        if not self.recorder_ready:
+            return False
+        need = self.cfg['expected_subscribers'] + (1 if self.cfg['wait_for_recorder'] else 0)
         for n in self.names:
-            if self.odom_pub[n].get_subscription_count() < self.cfg['expected_subscribers']:
+            if self.odom_pub[n].get_subscription_count() < need:
                 return False
             if self.cmd_sub[n].get_publisher_count() < 1:
                 return False

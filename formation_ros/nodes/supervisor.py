@@ -13,18 +13,26 @@ It reads every robot's odometry and, once a step's odometry of all robots is in:
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
 
 from ..core.collision import robot_distance
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
 from . import qos
 from .common import run_node, wall_clock
-from .params import declare_scenario
+from .markers import safety_markers
+from .params import declare_own, declare_scenario
+from .topics import MARKERS_TOPIC
 from .wire import make_event, make_links, make_mode, odometry_state, stamp_to_ns
 
 
+OWN = {
+    'marker_period': (0.1, 'sim seconds between safety-geometry MarkerArrays; 0 disables'),
+}
+
+
 class SupervisorNode(Node):
-    OWN_PARAMETERS = {}
+    OWN_PARAMETERS = OWN
 
     def __init__(self, **kwargs):
         super().__init__('supervisor', **kwargs)
@@ -48,6 +56,9 @@ class SupervisorNode(Node):
         self.event_pub = self.create_publisher(DiagnosticArray, '/supervisor/events',
                                                qos.EVENTS)
         self.links_pub = self.create_publisher(DiagnosticArray, '/supervisor/links', qos.LATCHED)
+        self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.LATCHED)
+        self.cfg = declare_own(self, OWN)
+        self.next_markers = 0
         self.odom_subs = []
         # subscribe to odometry only once every follower listens: the sim, which waits for
         # these subscriptions, then starts a graph in which no step's message is lost
@@ -130,6 +141,10 @@ class SupervisorNode(Node):
         for pub, out in sent:
             pub.publish(out)
         self.last = (ns, sent)
+        period = self.cfg['marker_period']
+        if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
+            self.next_markers = ns + int(period * 1e9)
+            self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
 
     def on_shutdown(self):
         pass

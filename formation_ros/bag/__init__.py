@@ -1,0 +1,1 @@
+"""Recording, reading and recovering rosbag2 (MCAP) bags of a run."""

@@ -1,0 +1,80 @@
+"""A recorded run read back: the scenario, every robot's odometry at every step, the events
+and the modes, in the shape the report and the offline runner's JSON share."""
+
+from pathlib import Path
+
+import yaml
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from ..core.kinematics import quaternion_to_yaw
+from ..core.scenario import flatten
+from ..nodes.topics import EVENTS_TOPIC
+from ..nodes.wire import parse_event, stamp_to_ns
+from .recorder import SCENARIO_TOPIC
+
+
+def find_bag(path):
+    """A bag folder from a run folder (``<run>/bag``), a bag folder or its .mcap."""
+    p = Path(path)
+    if p.is_file() and p.suffix == '.mcap':
+        return p.parent
+    if (p / 'bag' / 'metadata.yaml').exists() or list((p / 'bag').glob('*.mcap')):
+        return p / 'bag'
+    return p
+
+
+def read_bag(path):
+    """{'parameters', 'events', 'trajectory', 'counts'} from a bag; trajectory at every step
+    (the stamps at which every robot's odometry was recorded)."""
+    bag = find_bag(path)
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    params, events, counts = None, [], {}
+    odom, modes = {}, {}
+    with AnyReader([bag], default_typestore=typestore) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == SCENARIO_TOPIC:
+                doc = yaml.safe_load(reader.deserialize(raw, conn.msgtype).data)
+                params = flatten(doc['/**']['ros__parameters'])
+            elif conn.topic == EVENTS_TOPIC:
+                events.append(parse_event(reader.deserialize(raw, conn.msgtype)))
+            elif conn.topic.endswith('/odom') and conn.topic.count('/') == 2:
+                m = reader.deserialize(raw, conn.msgtype)
+                name = conn.topic.split('/')[1]
+                q = m.pose.pose.orientation
+                odom.setdefault(name, {})[stamp_to_ns(m.header.stamp)] = (
+                    m.pose.pose.position.x, m.pose.pose.position.y,
+                    quaternion_to_yaw(q.x, q.y, q.z, q.w))
+            elif conn.topic.endswith('/mode'):
+                m = reader.deserialize(raw, conn.msgtype)
+                name = conn.topic.split('/')[1]
+                modes.setdefault(name, []).append((stamp_to_ns(m.header.stamp),
+                                                   m.status[0].message))
+    if params is None:
+        raise ValueError(f'{bag}: no {SCENARIO_TOPIC} message: not a formation_ros recording')
+    names = list(params['robots'])
+    stamps = sorted(set.intersection(*(set(odom.get(n, {})) for n in names)))
+    traj = {'t': [s * 1e-9 for s in stamps],
+            'robots': {n: [list(odom[n][s]) for s in stamps] for n in names},
+            'mode': {n: _mode_series(modes.get(n, []), stamps) for n in names}}
+    # de-duplicate re-published latched events (a late match replays history)
+    seen, unique = set(), []
+    for e in sorted(events, key=lambda e: e.t):
+        key = (e.kind, e.t, e.robot)
+        if key not in seen:
+            seen.add(key)
+            unique.append(e)
+    return {'parameters': params, 'events': [e.as_dict() for e in unique],
+            'trajectory': traj, 'counts': counts, 'bag': str(bag)}
+
+
+def _mode_series(changes, stamps):
+    changes = sorted(changes)
+    out, i, cur = [], 0, 'vr'
+    for s in stamps:
+        while i < len(changes) and changes[i][0] <= s:
+            cur = changes[i][1]
+            i += 1
+        out.append(cur)
+    return out

@@ -1,0 +1,84 @@
+"""Metrics and verdicts of a run from its trajectory (numpy), for bags and offline runs."""
+
+import numpy as np
+
+from ..core.virtual_robot import formation_error
+
+
+def as_arrays(trajectory):
+    """(t (T,), names, poses (R, T, 3)) from the trajectory block of a run."""
+    names = list(trajectory['robots'])
+    t = np.asarray(trajectory['t'], dtype=float)
+    poses = np.array([trajectory['robots'][n] for n in names], dtype=float).reshape(
+        len(names), len(t), 3)
+    return t, names, poses
+
+
+def relative_rl(ref, pose):
+    """The follower's offset from the reference in the reference's frame, as (r, l) of
+    Definition 2: r along the rear-wheel axis (to the right), l longitudinal (behind)."""
+    dx, dy = pose[:, 0] - ref[:, 0], pose[:, 1] - ref[:, 1]
+    c, s = np.cos(ref[:, 2]), np.sin(ref[:, 2])
+    return dx * s - dy * c, -(dx * c + dy * s)
+
+
+def compute_metrics(params, trajectory, events):
+    """The metrics block of the JSON contract, from every recorded step."""
+    t, names, poses = as_arrays(trajectory)
+    min_pair, worst = {}, (np.inf, '', 0.0)
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            b = names[j]
+            d = np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T)
+            k = int(np.argmin(d))
+            min_pair[f'{a}-{b}'] = float(d[k])
+            if d[k] < worst[0]:
+                worst = (float(d[k]), f'{a}-{b}', float(t[k]))
+    max_range, final = {}, {}
+    for i, n in enumerate(names[1:], 1):
+        max_range[n] = float(np.max(np.hypot(*(poses[i, :, :2] - poses[0, :, :2]).T)))
+        r, l = params[f'{n}.clearance']
+        final[n] = float(np.hypot(*formation_error(poses[i, -1], poses[0, -1], r, l)))
+    ll_err = [e['l_error'] for e in events if e['kind'] == 'return_to_vr']
+    return {
+        'min_distance': {'value': worst[0], 'pair': worst[1], 't': worst[2]},
+        'min_distance_by_pair': min_pair,
+        'max_distance_from_reference': max_range,
+        'final_formation_error': final,
+        'switches': sum(e['kind'] == 'switch_to_ll' for e in events),
+        'unresolved': sum(e['kind'] == 'unresolved' for e in events),
+        'll_target_error_max': max(ll_err) if ll_err else None,
+        'physical_contact': worst[0] <= 2.0 * params['D'],
+        'within_range': all(v <= params['R_bar'] for v in max_range.values()),
+    }
+
+
+def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=0.05):
+    """[(check, 'PASS'|'FAIL'|'INFO', the numbers behind it)]."""
+    D, d, R_bar = params['D'], params['d'], params['R_bar']
+    md = metrics['min_distance']
+    t, names, poses = as_arrays(trajectory)
+    inside = np.zeros(len(t), dtype=bool)
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            inside |= np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T) < 2 * (D + d)
+    far = max(metrics['max_distance_from_reference'].items(), key=lambda kv: kv[1])
+    ll = metrics['ll_target_error_max']
+    worst_form = max(metrics['final_formation_error'].items(), key=lambda kv: kv[1])
+    return [
+        ('physical contact', 'PASS' if md['value'] > 2 * D else 'FAIL',
+         f"closest {md['pair']} {md['value']:.4f} at t = {md['t']:.4f}; bodies touch at "
+         f'2D = {2 * D:g}'),
+        ('clearance', 'INFO',
+         f"inside 2(D+d) = {2 * (D + d):g} for {100.0 * inside.mean():.2f}% of the recorded "
+         f"steps (l-l is triggered there, eq. 5); closest {md['value']:.4f}"),
+        ('communication range', 'PASS' if far[1] <= R_bar else 'FAIL',
+         f'farthest from the reference: {far[0]} at {far[1]:.4f}, R_bar = {R_bar:g} (Theorem 1)'),
+        ('l-l targets at T_r', 'INFO' if ll is None else ('PASS' if ll < ll_tolerance else 'FAIL'),
+         'no l-l phase ended' if ll is None else
+         f'max |l - l^d| at the end of a phase {ll:.2e} (tolerance {ll_tolerance:g})'),
+        ('formation converged', 'PASS' if worst_form[1] < formation_tolerance else 'FAIL',
+         f'final |z_e|: ' + ', '.join(f'{k} {v:.3g}' for k, v in
+                                      metrics['final_formation_error'].items())
+         + f' (tolerance {formation_tolerance:g} m)'),
+    ]

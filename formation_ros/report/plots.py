@@ -1,0 +1,108 @@
+"""The paper's figures from a run: the motion snapshot (Figs. 7/9), the r-l distances to the
+reference with R_bar (Figs. 8/10), every pairwise distance, and the modes over time."""
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .metrics import as_arrays, relative_rl  # noqa: E402
+
+
+def _circle(ax, x, y, radius, **kw):
+    ax.add_patch(plt.Circle((x, y), radius, fill=False, **kw))
+
+
+def snapshot(path, params, trajectory, events, title):
+    t, names, poses = as_arrays(trajectory)
+    D, d = params['D'], params['d']
+    fig, ax = plt.subplots(figsize=(7, 8))
+    colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for i, n in enumerate(names):
+        c = colors[i % len(colors)]
+        ax.plot(poses[i, :, 0], poses[i, :, 1], color=c, lw=1.2, label=n)
+        ax.plot(*poses[i, 0, :2], 'o', color=c, ms=4)
+    for e in (e for e in events if e['kind'] == 'switch_to_ll'):
+        k = int(np.searchsorted(t, e['t'] - 1e-12))
+        k = min(k, len(t) - 1)
+        for i, n in enumerate(names):
+            c = colors[i % len(colors)]
+            x, y, th = poses[i, k]
+            _circle(ax, x, y, D, color=c, lw=1.0)
+            _circle(ax, x, y, D + d, color=c, lw=0.8, ls='--')
+            ax.arrow(x, y, D * np.cos(th), D * np.sin(th), color=c, width=0.05,
+                     length_includes_head=True)
+        if e.get('target'):
+            ax.plot(*e['target'], 'kx', ms=7)
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title(title + '\ncircles D (solid) and D + d (dashed) at each switch; x: P_x')
+    ax.legend(loc='best', fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def rl_distances(path, params, trajectory, title):
+    t, names, poses = as_arrays(trajectory)
+    R_bar = params['R_bar']
+    followers = names[1:]
+    fig, axes = plt.subplots(len(followers), 1, figsize=(8, 2.6 * len(followers)), sharex=True,
+                             squeeze=False)
+    for ax, n in zip(axes[:, 0], followers):
+        i = names.index(n)
+        r, l = relative_rl(poses[0], poses[i])
+        r_d, l_d = params[f'{n}.clearance']
+        ax.plot(t, r, label='r direction')
+        ax.plot(t, l, label='l direction')
+        ax.plot(t, np.hypot(r, l), color='k', lw=0.8, label='distance')
+        ax.axhline(R_bar, color='r', ls='--', lw=1, label='R_bar')
+        ax.axhline(r_d, color='C0', ls=':', lw=1)
+        ax.axhline(l_d, color='C1', ls=':', lw=1)
+        ax.set_ylabel(f'{n} [m]')
+        ax.grid(alpha=0.3)
+        ax.legend(loc='upper right', fontsize=7, ncol=4)
+    axes[-1, 0].set_xlabel('t [s]')
+    axes[0, 0].set_title(title + ': distance from the reference in the r and l directions')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def pair_distances(path, params, trajectory, title):
+    t, names, poses = as_arrays(trajectory)
+    D, d = params['D'], params['d']
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            ax.plot(t, np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T), lw=1,
+                    label=f'{a}-{names[j]}')
+    ax.axhline(2 * D, color='r', lw=1.2, label='2D (contact)')
+    ax.axhline(2 * (D + d), color='orange', ls='--', lw=1.2, label='2(D+d) (detection)')
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel('distance [m]')
+    ax.set_title(title + ': every pairwise distance')
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def modes(path, trajectory, title):
+    t = np.asarray(trajectory['t'])
+    names = list(trajectory['robots'])
+    fig, ax = plt.subplots(figsize=(8, 0.5 + 0.5 * len(names)))
+    for i, n in enumerate(names):
+        m = np.array([1.0 if x == 'll' else 0.0 for x in trajectory['mode'][n]])
+        ax.fill_between(t, i, i + 0.8 * m, step='post', alpha=0.7)
+        ax.plot(t, i + 0 * m, color='k', lw=0.5)
+    ax.set_yticks([i + 0.4 for i in range(len(names))], names)
+    ax.set_xlabel('t [s]')
+    ax.set_title(title + ': l-l control (filled) and VR tracking')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

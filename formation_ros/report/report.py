@@ -1,0 +1,60 @@
+"""`formation report RUN_OR_BAG`: the collision table, the verdict and the figures."""
+
+import json
+import os
+from pathlib import Path
+
+from . import plots
+from .metrics import compute_metrics, verdict
+from .table import format_collision_table
+
+
+def load_run(path):
+    """A run from an offline JSON (formation run --json) or a bag / run folder."""
+    p = Path(path)
+    if p.is_file() and p.suffix == '.json':
+        with open(p, encoding='utf-8') as f:
+            run = json.load(f)
+        run['source'] = 'offline runner'
+        return run
+    from ..bag.reader import read_bag
+    run = read_bag(p)
+    run['metrics'] = compute_metrics(run['parameters'], run['trajectory'], run['events'])
+    run['source'] = f"bag {run['bag']}"
+    return run
+
+
+def default_output(path):
+    p = Path(path)
+    if p.is_file():
+        return p.with_name(p.stem + '_report')
+    return p / 'report' if (p / 'bag').exists() else p.with_name(p.name + '_report')
+
+
+def make_report(path, out=None):
+    """Write table.txt, verdict, report.md and the PNG figures; returns (out, text)."""
+    run = load_run(path)
+    out = Path(out or default_output(path))
+    os.makedirs(out, exist_ok=True)
+    params, traj, events = run['parameters'], run['trajectory'], run['events']
+    name = params.get('scenario', 'run')
+    table = format_collision_table(events, f'Collision information ({name}; {run["source"]})')
+    checks = verdict(params, run['metrics'], traj)
+    lines = [table, '', 'Verdict']
+    lines += [f'  {status:4}  {check}: {why}' for check, status, why in checks]
+    text = '\n'.join(lines)
+    figs = {'snapshot.png': 'motion snapshot (Figs. 7/9)',
+            'rl_distance.png': 'distance from the reference in the r-l directions (Figs. 8/10)',
+            'pair_distances.png': 'every pairwise distance against 2D and 2(D+d)',
+            'modes.png': 'mode of each robot over time'}
+    plots.snapshot(out / 'snapshot.png', params, traj, events, name)
+    plots.rl_distances(out / 'rl_distance.png', params, traj, name)
+    plots.pair_distances(out / 'pair_distances.png', params, traj, name)
+    plots.modes(out / 'modes.png', traj, name)
+    (out / 'report.txt').write_text(text + '\n')
+    md = [f'# Report: {name}', '', f'Source: {run["source"]}', '', '```', text, '```', '']
+    md += [f'![{v}]({k})' for k, v in figs.items()]
+    (out / 'report.md').write_text('\n'.join(md) + '\n')
+    with open(out / 'metrics.json', 'w', encoding='utf-8') as f:
+        json.dump({'metrics': run['metrics'], 'verdict': checks}, f, indent=1)
+    return out, text

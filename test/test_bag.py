@@ -1,0 +1,136 @@
+"""Recording: a run read back by two independent readers, the report against the offline
+runner, and a recorder killed with SIGKILL recovered."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from nav_msgs.msg import Odometry
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from formation_ros.bag.recover import recover
+from formation_ros.core.scenario import load_scenario
+from formation_ros.graph import run_in_process
+from formation_ros.nodes import qos
+from formation_ros.nodes.wire import make_odometry
+from formation_ros.report.report import load_run, make_report
+from formation_ros.report.table import collision_rows
+from formation_ros.runner import run_scenario
+
+from conftest import config_path
+from ros_helpers import RosTest, fresh_domain, params_args
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PATH = config_path('paper_outside')
+DT, DURATION = 0.002, 2.5
+
+
+def rosbags_counts(bag):
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        counts = {}
+        for conn, _, raw in r.messages():
+            r.deserialize(raw, conn.msgtype)          # every message decodes
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+        return counts
+
+
+def mcap_counts(bag):
+    (mcap_file,) = list(bag.glob('*.mcap'))
+    counts = {}
+    with open(mcap_file, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == 'ros2'
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    return counts
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('run') / 'bag'
+    sim, sup, _ = run_in_process(PATH, [('dt', DT), ('duration', DURATION)],
+                                 domain_id=fresh_domain(), timeout=300, record=bag)
+    return bag, sim, sup
+
+
+def test_two_readers_agree_and_every_topic_is_there(recorded):
+    bag, sim, sup = recorded
+    assert (bag / 'metadata.yaml').exists()
+    a, b = rosbags_counts(bag), mcap_counts(bag)
+    assert a == b
+    steps = int(round(DURATION / DT)) + 1
+    for robot in ('reference', 'follower1', 'follower2'):
+        assert a[f'/{robot}/odom'] == steps               # from step 0: nothing lost at start
+        assert a[f'/{robot}/cmd_vel'] >= steps - 1
+    assert a['/clock'] == steps
+    assert a['/supervisor/events'] == len(sup.events)
+    assert a['/supervisor/markers'] >= 1 and a['/formation/scenario'] == 1
+
+
+def test_report_table_equals_the_published_events(recorded, tmp_path):
+    bag, sim, sup = recorded
+    run = load_run(bag)
+    assert run['events'] == [e.as_dict() for e in sup.events]
+    out, text = make_report(bag, tmp_path / 'report')
+    for i, e in enumerate(collision_rows(run['events']), 1):
+        assert f"{i:>4}  {e['t']:>9.4f}" in text
+    for png in ('snapshot.png', 'rl_distance.png', 'pair_distances.png', 'modes.png'):
+        assert (out / png).stat().st_size > 10_000
+
+
+def test_report_numbers_equal_the_offline_runner(recorded):
+    bag, _, _ = recorded
+    from_bag = load_run(bag)['metrics']
+    offline = run_scenario(load_scenario(PATH, [('dt', DT), ('duration', DURATION)]))['metrics']
+    for key in ('min_distance_by_pair', 'max_distance_from_reference', 'final_formation_error'):
+        assert from_bag[key] == pytest.approx(offline[key], abs=1e-9), key
+    assert from_bag['min_distance']['pair'] == offline['min_distance']['pair']
+    assert from_bag['min_distance']['t'] == pytest.approx(offline['min_distance']['t'], abs=1e-9)
+    for key in ('switches', 'physical_contact', 'within_range'):
+        assert from_bag[key] == offline[key]
+
+
+def test_sigkilled_recorder_is_recovered_losing_at_most_0_2_s(tmp_path):
+    bag = tmp_path / 'bag'
+    domain = fresh_domain()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'formation_ros.bag.recorder'] +
+        params_args(PATH, output=str(bag)), cwd=ROOT, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    rt = RosTest(domain=domain)
+    try:
+        node = rt.add(rclpy.create_node('publisher', context=rt.ctx))
+        pub = node.create_publisher(Odometry, '/reference/odom', qos.STREAM)
+        assert rt.spin_until(lambda: pub.get_subscription_count() > 0, 20.0)
+        sent = 0
+        t_end = time.monotonic() + 1.5
+        while time.monotonic() < t_end:
+            pub.publish(make_odometry('reference', sent, (0.0, sent * 0.01, 0.0), 1.0, 0.0))
+            sent += 1
+            rt.spin_for(0.005)
+        killed_at = time.time_ns()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+        for _ in range(20):                      # published after the kill: not recorded
+            pub.publish(make_odometry('reference', sent, (0.0, 0.0, 0.0), 1.0, 0.0))
+            sent += 1
+    finally:
+        rt.close()
+    assert not (bag / 'metadata.yaml').exists()   # the crash left no metadata
+    counts = recover(bag)
+    assert counts['/reference/odom'] > 100
+    a, b = rosbags_counts(bag), mcap_counts(bag)
+    assert a == b == {k: v for k, v in counts.items() if v}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        last = max(t for c, t, _ in r.messages() if c.topic == '/reference/odom')
+    assert killed_at - last <= 0.2e9, f'lost {(killed_at - last) * 1e-9:.3f} s'
+    assert list(bag.glob('*.mcap.damaged'))
