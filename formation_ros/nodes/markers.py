@@ -5,6 +5,7 @@ in l-l its singular line, P_x and the accessible area."""
 import math
 
 from geometry_msgs.msg import Point
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.accessible_area import accessible_area_polygon
@@ -67,3 +68,13 @@ def safety_markers(ns, sc, poses, modes):
                 m.points = [Point(x=px, y=py) for px, py in poly]
             out.markers.append(m)
     return out
+
+
+def pair_distances(links):
+    """Every pairwise distance as std_msgs/Float64MultiArray, for plots (Foxglove): data[k] is
+    the k-th pair in the scenario's robot order; the dimension's label names them."""
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=','.join(f'{a}-{b}' for a, b in links),
+                                          size=len(links), stride=len(links))]
+    msg.data = [float(d) for _, d in links.values()]
+    return msg

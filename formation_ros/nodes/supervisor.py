@@ -13,6 +13,7 @@ It reads every robot's odometry and, once a step's odometry of all robots is in:
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..core.collision import robot_distance
@@ -20,9 +21,9 @@ from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
 from . import qos
 from .common import run_node, wall_clock
-from .markers import safety_markers
+from .markers import pair_distances, safety_markers
 from .params import declare_own, declare_scenario
-from .topics import MARKERS_TOPIC
+from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
 from .wire import make_event, make_links, make_mode, odometry_state, stamp_to_ns
 
 
@@ -57,6 +58,7 @@ class SupervisorNode(Node):
                                                qos.EVENTS)
         self.links_pub = self.create_publisher(DiagnosticArray, '/supervisor/links', qos.LATCHED)
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.LATCHED)
+        self.distance_pub = self.create_publisher(Float64MultiArray, DISTANCES_TOPIC, qos.STREAM)
         self.cfg = declare_own(self, OWN)
         self.next_markers = 0
         self.odom_subs = []
@@ -145,6 +147,7 @@ class SupervisorNode(Node):
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
             self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
+            self.distance_pub.publish(pair_distances(links))
 
     def on_shutdown(self):
         pass

@@ -13,13 +13,16 @@ MARKERS = 'visualization_msgs/msg/MarkerArray'
 EVENTS_TOPIC = '/supervisor/events'
 LINKS_TOPIC = '/supervisor/links'
 MARKERS_TOPIC = '/supervisor/markers'
+DISTANCES_TOPIC = '/supervisor/distances'
+FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 
 
 def graph_topics(scenario, cmd_vel_stamped=True):
     """[(topic, type name, QoSProfile)] of every topic the graph of ``scenario`` publishes."""
     ref = scenario.reference.name
     out = [('/clock', CLOCK, qos.CLOCK), (EVENTS_TOPIC, DIAGNOSTICS, qos.EVENTS),
-           (LINKS_TOPIC, DIAGNOSTICS, qos.LATCHED), (MARKERS_TOPIC, MARKERS, qos.LATCHED)]
+           (LINKS_TOPIC, DIAGNOSTICS, qos.LATCHED), (MARKERS_TOPIC, MARKERS, qos.LATCHED),
+           (DISTANCES_TOPIC, FLOAT_ARRAY, qos.STREAM)]
     for rb in scenario.robots:
         n = rb.name
         out += [(f'/{n}/odom', ODOM, qos.STREAM),
