@@ -9,9 +9,9 @@ during the previous step (zero before the first).
 
 import math
 
-from .core.collision import robot_distance
-from .core.follower import FollowerController
-from .core.kinematics import finite_command, rk4_step, wire_heading
+from .core.follower import ControllerMonitor, FollowerController, InputHold
+from .core.kinematics import actuate, rk4_step, wire_heading
+from .core.limits import limit_command, limits_active
 from .core.switching import RETURN_TO_VR, SWITCH_TO_LL, UNRESOLVED, SwitchingLogic
 from .core.timebase import step_time
 from .core.virtual_robot import formation_error
@@ -26,20 +26,6 @@ def default_record_every(dt):
     return max(1, int(round(0.01 / dt)))
 
 
-def follower_inputs(sc, name, obs, speed, assignment):
-    """What reaches follower ``name``: the reference and its l-l leaders, if within R_bar."""
-    me = obs[name]
-    ref = sc.reference.name
-    reference = None
-    if robot_distance(me, obs[ref]) <= sc.R_bar:
-        reference = (obs[ref], speed[ref])
-    leaders = None
-    if assignment is not None:
-        leaders = {n: (obs[n], speed[n]) for n in assignment.leaders
-                   if robot_distance(me, obs[n]) <= sc.R_bar}
-    return reference, leaders
-
-
 def run_scenario(sc, record_every=None):
     """Simulate ``sc`` (a core.Scenario); returns a RunResult."""
     dt, steps = sc.dt, sc.steps
@@ -51,27 +37,33 @@ def run_scenario(sc, record_every=None):
     speed = {n: 0.0 for n in names}
     logic = SwitchingLogic(sc)
     ctrl = {n: FollowerController(sc, n) for n in followers}
+    monitor = {n: ControllerMonitor(n) for n in followers}
+    hold = {n: InputHold(sc.input_timeout) for n in followers}
+    applied = {n: (0.0, 0.0) for n in names}
     pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
-    min_pair = {f'{a}-{b}': (math.inf, 0.0) for a, b in pairs}
+    keys = [f'{a}-{b}' for a, b in pairs]
+    min_pair = {key: (math.inf, 0.0) for key in keys}
     max_range = {n: (0.0, 0.0) for n in followers}
     events = []
     traj_t, traj = [], {n: [] for n in names}
     modes = {n: [] for n in names}
-    counts = {'rejected_commands': 0, 'singular_steps': 0, 'no_link_steps': 0}
-    path = sc.path
+    n_rejected = n_singular = n_no_link = n_saturated = n_limited = 0
+    path, R_bar, hypot = sc.path, sc.R_bar, math.hypot
+    limited_ref = limits_active(sc)
     for k in range(steps + 1):
         t = step_time(k, dt)
         obs = {n: (p[0], p[1], wire_heading(p[2])) for n, p in pose.items()}
         step_events = logic.update(t, obs)
         if step_events:
             events.extend(step_events)
-        for (a, b) in pairs:
-            rho = robot_distance(obs[a], obs[b])
-            key = f'{a}-{b}'
+        dist = {}
+        for (a, b), key in zip(pairs, keys):
+            pa, pb = obs[a], obs[b]
+            rho = dist[a, b] = dist[b, a] = hypot(pa[0] - pb[0], pa[1] - pb[1])
             if rho < min_pair[key][0]:
                 min_pair[key] = (rho, t)
         for n in followers:
-            rho = robot_distance(obs[n], obs[ref])
+            rho = dist[n, ref]
             if rho > max_range[n][0]:
                 max_range[n] = (rho, t)
         if k % record_every == 0 or k == steps:
@@ -81,22 +73,48 @@ def run_scenario(sc, record_every=None):
                 modes[n].append('ll' if logic.modes[n] is not None else 'vr')
         if k == steps:
             break
-        cmd = {ref: path.command(t)}
+        u_ref = path.command(t)
+        if limited_ref:
+            u_ref = limit_command(u_ref, applied[ref], dt, sc.v_max, sc.omega_max,
+                                  sc.accel_max, sc.alpha_max)[0]
+        cmd = {ref: u_ref}
         for n in followers:
             asg = logic.modes[n]
-            reference, leaders = follower_inputs(sc, n, obs, speed, asg)
+            # what reaches follower n: the reference and its leaders while within R_bar,
+            # held for input_timeout when it stops arriving
+            hn = hold[n]
+            for m in ((ref,) if asg is None else (ref,) + asg.leaders):
+                if dist[n, m] <= R_bar:
+                    hn.put(m, t, (obs[m], speed[m]))
+            reference = hn.get(ref, t)
+            leaders = None
+            if asg is not None:
+                leaders = {}
+                for m in asg.leaders:
+                    st = hn.get(m, t)
+                    if st is not None:
+                        leaders[m] = st
             out = ctrl[n].command(obs[n], reference, asg, leaders)
             if out.status != 'ok':
-                counts['no_link_steps'] += 1
-            if out.singular:
-                counts['singular_steps'] += 1
+                n_no_link += 1
+            if out.singular or out.saturated or out.limited:
+                n_singular += out.singular
+                n_saturated += out.saturated
+                n_limited += out.limited
+            flagged = monitor[n].update(t, out)
+            if flagged:
+                events.extend(flagged)
             cmd[n] = (out.v, out.omega)
         for n in names:
-            u, ok = finite_command(cmd[n])
+            u, ok = actuate(cmd[n], applied[n], dt, sc)
             if not ok:
-                counts['rejected_commands'] += 1
+                n_rejected += 1
             pose[n] = rk4_step(pose[n], u, dt)
+            applied[n] = u
             speed[n] = u[0]
+    counts = {'rejected_commands': n_rejected, 'singular_steps': n_singular,
+              'no_link_steps': n_no_link, 'saturated_steps': n_saturated,
+              'limited_steps': n_limited}
     final = {n: math.hypot(*formation_error(obs[n], obs[ref], *sc.robot(n).clearance))
              for n in followers}
     return RunResult(

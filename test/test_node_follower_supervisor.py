@@ -32,7 +32,7 @@ def odom(name, ns, pose, v=0.0, w=0.0):
 
 @pytest.fixture
 def follower_graph():
-    rt = RosTest(params_args(PATH))
+    rt = RosTest(params_args(PATH, max_stamp_age=0.0))
     try:
         node = rt.add(FollowerNode(context=rt.ctx, namespace='follower2'))
         fake = rt.add(rclpy.create_node('fake', context=rt.ctx))
@@ -56,7 +56,7 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
     me, ref, f1 = (10.0, 2.0, 3 * math.pi / 4), (0.0, 0.4, UP), (6.0, -5.6, UP)
     # step 1: VR (the reference relayed)
     pubs['relay'].publish(odom('reference', 1000, ref, 5.0))
-    pubs['sup'].publish(make_mode(1000, 'follower2', None, ['reference']))
+    pubs['sup'].publish(make_mode(1000, 'follower2', None, [('reference', 1000)]))
     pubs['odom'].publish(odom('follower2', 1000, me, 1.0))
     assert rt.spin_until(lambda: len(cmds) == 1)
     # what the node reads: headings through the quaternion of nav_msgs/Odometry
@@ -67,7 +67,8 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
     # step 2: l-l with the reference and follower 1 as leaders
     asg = LLAssignment('follower2', ('reference', 'follower1'), (18.1325, 10.0), 2e-6,
                        'outside', 'fixed', (1.0, 2.0), True, 1.0, 2.0)
-    pubs['sup'].publish(make_mode(2000, 'follower2', asg, ['reference', 'follower1']))
+    pubs['sup'].publish(make_mode(2000, 'follower2', asg, [('reference', 2000),
+                                                           ('follower1', 2000)]))
     pubs['odom'].publish(odom('follower2', 2000, me, 1.0))
     rt.spin_for(0.2)
     assert len(cmds) == 1                      # waits for the relays it was promised
@@ -84,6 +85,7 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
 def test_follower_without_its_reference_stops(follower_graph):
     rt, pubs, cmds = follower_graph
     pubs['sup'].publish(make_mode(5000, 'follower2', None, []))   # link down: nothing relayed
+    # (this fixture's stamps are small numbers: the stamp checks are off, see params_args)
     pubs['odom'].publish(odom('follower2', 5000, (10.0, 2.0, 0.0), 1.0))
     assert rt.spin_until(lambda: len(cmds) == 1)
     assert (cmds[0].twist.linear.x, cmds[0].twist.angular.z) == (0.0, 0.0)
@@ -116,7 +118,7 @@ class FakeGraph:
 
 @pytest.fixture
 def supervisor_graph():
-    rt = RosTest(params_args(PATH))
+    rt = RosTest(params_args(PATH, max_stamp_age=0.0))
     try:
         fake = FakeGraph(rt)
         sup = rt.add(SupervisorNode(context=rt.ctx))
@@ -141,6 +143,7 @@ def test_supervisor_drops_a_relay_out_of_range_and_restores_it(supervisor_graph)
     fake.step(0, FORMATION)
     assert rt.spin_until(lambda: fake.sup['follower2'])
     assert relayed(fake, 'follower2', 0) == ['reference']
+    assert parse_mode(fake.sup['follower2'][0])[2] == [('reference', 0)]
     far = dict(FORMATION, follower2=(-30.0, -6.0, UP))             # 30.6 > R_bar = 25
     fake.step(1000, far)
     assert rt.spin_until(lambda: len(fake.sup['follower2']) == 2)
@@ -170,5 +173,6 @@ def test_switch_event_at_the_step_the_core_predicts(supervisor_graph):
     assert got.as_dict() == predicted[0].as_dict()
     assert got.t == pytest.approx(2e-3, abs=1e-12) and got.robot == 'follower2'
     ns, asg, rel = parse_mode(fake.sup['follower2'][2])
-    assert asg.leaders == ('reference', 'follower1') and rel == ['reference', 'follower1']
+    assert asg.leaders == ('reference', 'follower1')
+    assert rel == [('reference', 2_000_000), ('follower1', 2_000_000)]
     assert relayed(fake, 'follower2', 2_000_000) == ['follower1', 'reference']

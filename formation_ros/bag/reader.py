@@ -29,7 +29,7 @@ def read_bag(path):
     (the stamps at which every robot's odometry was recorded)."""
     bag = find_bag(path)
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    params, events, counts = None, [], {}
+    params, events, counts, dropped = None, [], {}, {}
     odom, modes = {}, {}
     with AnyReader([bag], default_typestore=typestore) as reader:
         for conn, _, raw in reader.messages():
@@ -37,8 +37,14 @@ def read_bag(path):
             if conn.topic == SCENARIO_TOPIC:
                 doc = yaml.safe_load(reader.deserialize(raw, conn.msgtype).data)
                 params = flatten(doc['/**']['ros__parameters'])
-            elif conn.topic == EVENTS_TOPIC:
+            elif conn.topic == EVENTS_TOPIC or conn.topic.endswith('/events'):
                 events.append(parse_event(reader.deserialize(raw, conn.msgtype)))
+            elif conn.topic.endswith('/supervision'):
+                m = reader.deserialize(raw, conn.msgtype)
+                vals = {kv.key: kv.value for kv in m.status[0].values}
+                name = conn.topic.split('/')[1]
+                dropped.setdefault(name, 0)
+                dropped[name] += bool(vals.get('dropped'))
             elif conn.topic.endswith('/odom') and conn.topic.count('/') == 2:
                 m = reader.deserialize(raw, conn.msgtype)
                 name = conn.topic.split('/')[1]
@@ -66,7 +72,9 @@ def read_bag(path):
             seen.add(key)
             unique.append(e)
     return {'parameters': params, 'events': [e.as_dict() for e in unique],
-            'trajectory': traj, 'counts': counts, 'bag': str(bag)}
+            'trajectory': traj, 'counts': counts, 'bag': str(bag),
+            'relay_gaps': {n: {'steps': counts.get(f'/{n}/supervision', 0),
+                               'steps_missing_a_relay': k} for n, k in dropped.items()}}
 
 
 def _mode_series(changes, stamps):

@@ -7,6 +7,8 @@ small numpy array costs more to build than the arithmetic it holds.
 
 import math
 
+from .limits import limit_command
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -74,3 +76,17 @@ def finite_command(u):
     if math.isfinite(v) and math.isfinite(omega):
         return (v, omega), True
     return (0.0, 0.0), False
+
+
+def actuate(u, u_prev, dt, sc):
+    """What a base applies for a received command: a non-finite one is refused (the last
+    good command holds) and the scenario's actuator limits are applied.
+    Returns ((v, omega), accepted)."""
+    v, omega = u
+    ok = math.isfinite(v) and math.isfinite(omega)
+    if not ok:
+        v, omega = u_prev
+    if sc.v_max > 0 or sc.omega_max > 0 or sc.accel_max > 0 or sc.alpha_max > 0:
+        return limit_command((v, omega), u_prev, dt, sc.v_max, sc.omega_max, sc.accel_max,
+                             sc.alpha_max)[0], ok
+    return (v, omega), ok

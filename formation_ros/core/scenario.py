@@ -57,9 +57,21 @@ SCENARIO_PARAMETERS = {
                            'line and the clearance circles [m]', 0.5, low=0.0, low_open=False),
     'singular_threshold': Param('double', '|sin(gamma2 - gamma1)| below which B_ll is '
                                 'treated as singular (eq. 16)', 0.05, low=0.0, high=1.0),
-    'v_bound': Param('double', 'Bound on |v| of the l-l command [m/s]', 50.0, low=0.0),
-    'omega_bound': Param('double', 'Bound on |omega| of the l-l command [rad/s]', 50.0,
-                         low=0.0),
+    'v_bound': Param('double', 'Bound on |v| of every VR and l-l command [m/s] (saturation '
+                     'near singular B_ll or B_v; a safety net, not an actuator model)', 200.0, low=0.0),
+    'omega_bound': Param('double', 'Bound on |omega| of every VR and l-l command [rad/s]',
+                         100.0, low=0.0),
+    'v_max': Param('double', 'Actuator limit |v| <= v_max [m/s], in the sim and the '
+                   'controllers; 0 is off', 0.0, low=0.0, low_open=False),
+    'omega_max': Param('double', 'Actuator limit |omega| <= omega_max [rad/s]; 0 is off', 0.0,
+                       low=0.0, low_open=False),
+    'accel_max': Param('double', 'Actuator limit |dv/dt| <= accel_max [m/s^2]; 0 is off', 0.0,
+                       low=0.0, low_open=False),
+    'alpha_max': Param('double', 'Actuator limit |domega/dt| <= alpha_max [rad/s^2]; 0 is off',
+                       0.0, low=0.0, low_open=False),
+    'input_timeout': Param('double', 'A follower holds the last good data of the reference '
+                           'and its leaders this long [s]; older is missing and it stops', 0.5,
+                           low=0.0, low_open=False),
     'dt': Param('double', 'Sampling and integration step [s]', 1e-4, low=0.0),
     'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
     'mode': Param('string', "Node graph only: 'lockstep' (the sim waits for every command) "
@@ -135,6 +147,11 @@ class Scenario:
     singular_threshold: float
     v_bound: float
     omega_bound: float
+    v_max: float
+    omega_max: float
+    accel_max: float
+    alpha_max: float
+    input_timeout: float
     dt: float
     duration: float
     mode: str
@@ -396,5 +413,7 @@ def scenario_from_parameters(flat):
         T_r=val['T_r'], gain=tuple(val['gain']), p=val['p'], q=val['q'],
         target_design=val['target_design'], l_desired=l_desired,
         target_margin=val['target_margin'], singular_threshold=val['singular_threshold'],
-        v_bound=val['v_bound'], omega_bound=val['omega_bound'], dt=val['dt'],
+        v_bound=val['v_bound'], omega_bound=val['omega_bound'], v_max=val['v_max'],
+        omega_max=val['omega_max'], accel_max=val['accel_max'], alpha_max=val['alpha_max'],
+        input_timeout=val['input_timeout'], dt=val['dt'],
         duration=val['duration'], mode=val['mode'], rate=val['rate'], params=used)

@@ -1,73 +1,131 @@
 """A follower robot: VR tracking or l-l control as the supervisor's mode says, computed by the
 core's FollowerController from what reaches it: its own odometry and the odometry the
-supervisor relays (the reference and its l-l leaders, while within range)."""
+supervisor relays (the reference and its l-l leaders, while within range).
+
+Faults: a message with a NaN, an infinity, a non-unit quaternion or a stamp far off is
+rejected and counted (throttled warning naming topic and field). The last good state of the
+reference and the leaders is held for input_timeout (core.InputHold); older counts as
+missing and the robot stops (zero command) until fresh data returns. In realtime a watchdog
+stops the robot when no supervision arrived for input_timeout (the supervisor is gone).
+Episodes of singular geometry, saturation, actuator limits and lost input are published as
+events on ``events``.
+"""
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 
-from ..core.follower import FollowerController
+from ..core.follower import ControllerMonitor, FollowerController, InputHold
+from ..core.scenario import ScenarioError
+from ..core.switching import Event
+from ..core.timebase import ns_to_time
 from . import qos
 from .common import run_node
 from .robot import RobotNode
-from .wire import odometry_state, parse_mode, robot_of, stamp_to_ns
+from .wire import (RejectCounter, make_event, odometry_problem, odometry_state, parse_mode,
+                   robot_of, stamp_to_ns)
+
+OWN = {
+    'max_stamp_age': (1.0, 'reject a message stamped more than this [s] in the past'),
+    'max_stamp_lead': (0.5, 'reject a message stamped more than this [s] in the future'),
+}
 
 
 class FollowerNode(RobotNode):
     def __init__(self, **kwargs):
-        super().__init__('follower', {}, **kwargs)
-        from ..core.scenario import ScenarioError
+        super().__init__('follower', OWN, **kwargs)
         if self.robot == self.sc.reference.name:
             raise ScenarioError(f'robot: {self.robot!r} is the reference, not a follower')
-        self.ctrl = FollowerController(self.sc, self.robot)
-        self.ref = self.sc.reference.name
-        self.own = {}
-        self.supervision = {}
-        self.neighbors = {}
+        sc = self.sc
+        self.lockstep = sc.mode == 'lockstep'
+        period = sc.dt if self.lockstep else 1.0 / sc.rate
+        self.ctrl = FollowerController(sc, self.robot, dt=period)
+        self.monitor = ControllerMonitor(self.robot)
+        self.hold = InputHold(sc.input_timeout)
+        self.ref = sc.reference.name
+        self.rejects = RejectCounter(self)
+        self.own = {}               # lockstep: stamp -> own state
+        self.supervision = {}       # lockstep: stamp -> (assignment, relayed)
+        self.relays = {}            # (robot, stamp) -> state, None if rejected
+        self.latest_own = None
+        self.last_supervision = None
         self.done = None            # (ns, (v, w)) of the last step computed
+        self.event_pub = self.create_publisher(DiagnosticArray, 'events', qos.EVENTS)
         self.create_subscription(Odometry, 'neighbor_odom', self.on_neighbor, qos.STREAM)
         self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision, qos.STREAM)
+        if not self.lockstep:
+            self.create_timer(period, self.on_watchdog)
 
-        self.lockstep = self.sc.mode == 'lockstep'
-        self.latest_own = None
-        self.latest_neighbors = {}
+    def now_ns(self):
+        return self.get_clock().now().nanoseconds
+
+    def valid(self, msg, topic):
+        field = odometry_problem(msg, self.now_ns(), self.cfg['max_stamp_age'],
+                                 self.cfg['max_stamp_lead'])
+        if field is not None:
+            self.rejects.reject(topic, field)
+        return field is None
 
     def on_odom(self, msg):
-        ns = stamp_to_ns(msg.header.stamp)
-        if not self.lockstep:
-            self.latest_own = odometry_state(msg)
+        if not self.valid(msg, f'/{self.robot}/odom'):
             return
-        self.own[ns] = odometry_state(msg)
-        self.try_step(ns)
+        ns = stamp_to_ns(msg.header.stamp)
+        self.latest_own = (ns, odometry_state(msg))
+        if self.lockstep:
+            self.own[ns] = odometry_state(msg)
+            self.try_step(ns)
 
     def on_neighbor(self, msg):
         ns = stamp_to_ns(msg.header.stamp)
-        if not self.lockstep:
-            self.latest_neighbors[robot_of(msg)] = odometry_state(msg)
-            return
-        self.neighbors.setdefault(ns, {})[robot_of(msg)] = odometry_state(msg)
-        self.try_step(ns)
+        name = robot_of(msg)
+        ok = self.valid(msg, f'/{self.robot}/neighbor_odom ({name})')
+        state = odometry_state(msg) if ok else None
+        if ok:
+            self.hold.put(name, ns_to_time(ns), state)
+        if self.lockstep:
+            self.relays[(name, ns)] = state
+            for key in [k for k in self.supervision]:
+                self.try_step(key)
 
     def on_supervision(self, msg):
         ns, asg, relayed = parse_mode(msg)
+        self.last_supervision = self.now_ns()
         if not self.lockstep:
-            # realtime: act on each supervision with the newest data that was relayed
-            if self.latest_own is None:
-                return
-            got = {n: self.latest_neighbors[n] for n in relayed or []
-                   if n in self.latest_neighbors}
-            self.compute(self.get_clock().now().nanoseconds, self.latest_own[0], asg, got)
+            if self.latest_own is not None:
+                # realtime: act on each supervision with the newest data that was relayed
+                self.compute(self.now_ns(), self.latest_own[1][0], asg)
             return
         self.supervision[ns] = (asg, relayed or [])
         self.try_step(ns)
 
-    def compute(self, ns, own_pose, asg, got):
+    def on_watchdog(self):
+        """Realtime: no supervision for input_timeout -> stop and say so."""
+        last = self.last_supervision
+        if last is None or (self.now_ns() - last) * 1e-9 > self.sc.input_timeout:
+            from ..core.follower import FollowerCommand
+            cmd = FollowerCommand(0.0, 0.0, 'vr', 'no_supervision')
+            self.publish_events(self.now_ns(), self.monitor.update(ns_to_time(self.now_ns()),
+                                                                   cmd))
+            self.publish_cmd(self.now_ns(), 0.0, 0.0)
+
+    def publish_events(self, ns, events):
+        for ev in events:
+            self.event_pub.publish(make_event(ns, ev))
+            if ev.kind in ('input_lost', 'singular', 'saturated'):
+                self.get_logger().warn(f'{ev.kind} {ev.other}'.strip(), throttle_duration_sec=1.0)
+
+    def compute(self, ns, own_pose, asg):
         """The core's command from what reached this robot; published stamped ``ns``."""
-        reference = got.get(self.ref)
-        leaders = None if asg is None else {n: got[n] for n in asg.leaders if n in got}
+        t = ns_to_time(ns)
+        reference = self.hold.get(self.ref, t)
+        leaders = None
+        if asg is not None:
+            leaders = {}
+            for n in asg.leaders:
+                st = self.hold.get(n, t)
+                if st is not None:
+                    leaders[n] = st
         out = self.ctrl.command(own_pose, reference, asg, leaders)
-        if out.status != 'ok':
-            self.get_logger().warn(f'{out.status}: stopping (zero command)',
-                                   throttle_duration_sec=1.0)
+        self.publish_events(ns, self.monitor.update(t, out))
         self.publish_cmd(ns, out.v, out.omega)
         return out
 
@@ -75,20 +133,20 @@ class FollowerNode(RobotNode):
         if self.done is not None and ns == self.done[0]:
             if ns in self.own and ns in self.supervision:     # a re-published step: resend
                 self.own.pop(ns), self.supervision.pop(ns)
-                self.neighbors.pop(ns, None)
                 self.publish_cmd(ns, *self.done[1])
             return
         if ns not in self.own or ns not in self.supervision:
             return
         asg, relayed = self.supervision[ns]
-        got = self.neighbors.get(ns, {})
-        if any(n not in got for n in relayed):
+        if any(key not in self.relays for key in relayed):
             return
         own_pose, _ = self.own[ns]
-        for buf in (self.own, self.supervision, self.neighbors):
+        for buf in (self.own, self.supervision):
             for old in [k for k in buf if k <= ns]:
                 del buf[old]
-        out = self.compute(ns, own_pose, asg, got)
+        for key in [k for k in self.relays if k[1] <= ns]:
+            del self.relays[key]
+        out = self.compute(ns, own_pose, asg)
         self.done = (ns, (out.v, out.omega))
 
 

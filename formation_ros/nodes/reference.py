@@ -4,15 +4,18 @@ teleop Twist. One command per odometry message, stamped like it (lockstep-friend
 from geometry_msgs.msg import Twist
 
 from ..core.kinematics import finite_command
+from ..core.limits import limit_command, limits_active
 from . import qos
 from .common import run_node
 from .robot import RobotNode
-from .wire import stamp_to_ns
+from .wire import RejectCounter, odometry_problem, stamp_to_ns
 
 OWN = {
     'source': ('path', "'path': the scenario's reference path; 'teleop': forward teleop_topic"),
     'teleop_topic': ('teleop/cmd_vel', 'teleop input (geometry_msgs/Twist), source teleop'),
     'teleop_timeout': (0.5, 'teleop: a Twist older than this [s] is taken as zero'),
+    'odom_timeout': (0.5, 'realtime: stop when the own odometry is older than this [s] '
+                     '(the base or the sim is gone); 0 disables'),
 }
 
 
@@ -28,6 +31,9 @@ class ReferenceNode(RobotNode):
             raise ScenarioError(f"source: expected 'path' or 'teleop', got {self.cfg['source']!r}")
         self.t0 = None
         self.teleop = None
+        self.last_odom = None
+        self.rejects = RejectCounter(self)
+        self.previous = (0.0, 0.0)
         if self.sc.mode == 'realtime':
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         if self.cfg['source'] == 'teleop':
@@ -43,12 +49,23 @@ class ReferenceNode(RobotNode):
 
     def on_odom(self, msg):
         """Lockstep: one command per odometry message, stamped like it."""
+        field = odometry_problem(msg, self.get_clock().now().nanoseconds, 1.0, 0.5)
+        if field is not None:
+            self.rejects.reject(f'/{self.robot}/odom', field)
+            return
+        self.last_odom = self.get_clock().now().nanoseconds
         if self.sc.mode == 'lockstep':
             self.drive(stamp_to_ns(msg.header.stamp))
 
     def on_timer(self):
-        """Realtime: a command every period, on the node's clock."""
-        self.drive(self.get_clock().now().nanoseconds)
+        """Realtime: a command every period, on the node's clock; zero without odometry."""
+        now = self.get_clock().now().nanoseconds
+        timeout = self.cfg['odom_timeout']
+        if timeout > 0 and (self.last_odom is None or (now - self.last_odom) * 1e-9 > timeout):
+            self.get_logger().warn('no odometry: stopping', throttle_duration_sec=1.0)
+            self.publish_cmd(now, 0.0, 0.0)
+            return
+        self.drive(now)
 
     def drive(self, ns):
         if self.t0 is None:
@@ -61,6 +78,12 @@ class ReferenceNode(RobotNode):
                 v, w = 0.0, 0.0
             else:
                 v, w = self.teleop[1]
+        sc = self.sc
+        if limits_active(sc):
+            dt = sc.dt if sc.mode == 'lockstep' else 1.0 / sc.rate
+            (v, w), _ = limit_command((v, w), self.previous, dt, sc.v_max, sc.omega_max,
+                                      sc.accel_max, sc.alpha_max)
+        self.previous = (v, w)
         self.publish_cmd(ns, v, w)
 
 

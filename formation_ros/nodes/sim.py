@@ -19,7 +19,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
-from ..core.kinematics import finite_command, rk4_step
+from ..core.kinematics import actuate, rk4_step
+from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
 from . import qos
 from .common import run_node, wall_clock
@@ -62,6 +63,7 @@ class SimNode(Node):
         self.exit_code = 0
         self.rejected = 0
         self.missing = 0
+        self.absent = set()         # lockstep: robots given up on until they command again
         self.step_wall = None
         self.settled_at = None
         stamped = self.cfg['cmd_vel_stamped']
@@ -93,18 +95,25 @@ class SimNode(Node):
         else:
             stamp = None
             tw = msg
-        u, ok = finite_command((tw.linear.x, tw.angular.z))
-        if not ok:
+        u = (tw.linear.x, tw.angular.z)
+        field = bad_twist_field(*u)
+        if field is not None:
+            # rejected: counted, named, and the last good command holds (never integrated)
             self.rejected += 1
-            self.get_logger().warn(f'/{name}/cmd_vel: non-finite twist rejected, zero applied',
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f'/{name}/cmd_vel: twist.{field} is not finite; rejected ({self.rejected} so '
+                'far), the last good command holds', throttle_duration_sec=1.0)
+            u = self.applied[name]
         if self.lockstep:
             want = step_nanoseconds(self.k, self.dt)
             if stamp is not None and stamp != want:
                 return              # a command for another step (a resend): ignore
             if self.started and name not in self.pending:
+                if name in self.absent:
+                    self.absent.discard(name)
+                    self.get_logger().info(f'{name} commands again: waiting for it each step')
                 self.pending[name] = u
-                if len(self.pending) == len(self.names):
+                if len(self.pending) + len(self.absent - set(self.pending)) >= len(self.names):
                     self.advance()
         else:
             self.latest[name] = (self.get_clock().now().nanoseconds, u)
@@ -125,11 +134,14 @@ class SimNode(Node):
 
     def integrate(self, commands):
         for n in self.names:
-            self.pose[n] = rk4_step(self.pose[n], commands[n], self.dt)
-            self.applied[n] = commands[n]
+            u, _ = actuate(commands[n], self.applied[n], self.dt, self.sc)
+            self.pose[n] = rk4_step(self.pose[n], u, self.dt)
+            self.applied[n] = u
 
     def advance(self):
         commands, self.pending = self.pending, {}
+        for n in self.absent:
+            commands.setdefault(n, (0.0, 0.0))
         self.integrate(commands)
         self.k += 1
         self.publish_step()
@@ -175,13 +187,13 @@ class SimNode(Node):
             return
         waited = time.monotonic() - self.step_wall
         if waited > self.cfg['lockstep_timeout']:
-            missing = sorted(set(self.names) - set(self.pending))
+            missing = sorted(set(self.names) - set(self.pending) - self.absent)
             self.get_logger().error(
                 f'step {self.k}: no command from {", ".join(missing)} after '
-                f'{self.cfg["lockstep_timeout"]:g} s; taking zero')
+                f'{self.cfg["lockstep_timeout"]:g} s; it stops (zero command) and the sim no '
+                'longer waits for it until it commands again')
             self.missing += len(missing)
-            for n in missing:
-                self.pending[n] = (0.0, 0.0)
+            self.absent.update(missing)
             self.advance()
         elif waited > self.cfg['resend_period']:
             ns = step_nanoseconds(self.k, self.dt)

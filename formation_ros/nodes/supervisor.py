@@ -10,6 +10,9 @@ It reads every robot's odometry and, once a step's odometry of all robots is in:
      (both latched).
 """
 
+import collections
+import random
+
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -17,6 +20,7 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..core.collision import robot_distance
+from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
 from . import qos
@@ -24,11 +28,17 @@ from .common import run_node, wall_clock
 from .markers import pair_distances, safety_markers
 from .params import declare_own, declare_scenario
 from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
-from .wire import make_event, make_links, make_mode, odometry_state, stamp_to_ns
+from .wire import (RejectCounter, make_event, make_links, make_mode, odometry_problem,
+                   odometry_state, stamp_to_ns)
 
 
 OWN = {
     'marker_period': (0.1, 'sim seconds between safety-geometry MarkerArrays; 0 disables'),
+    'relay_drop_rate': (0.0, 'fault injection: share [0, 1) of relayed messages dropped'),
+    'relay_delay': (0.0, 'fault injection: relay each robot\'s odometry this late [s]'),
+    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
+    'max_stamp_age': (1.0, 'reject odometry stamped more than this [s] in the past'),
+    'max_stamp_lead': (0.5, 'reject odometry stamped more than this [s] in the future'),
 }
 
 
@@ -60,6 +70,16 @@ class SupervisorNode(Node):
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.LATCHED)
         self.distance_pub = self.create_publisher(Float64MultiArray, DISTANCES_TOPIC, qos.STREAM)
         self.cfg = declare_own(self, OWN)
+        if not 0.0 <= self.cfg['relay_drop_rate'] < 1.0:
+            raise ScenarioError(f"relay_drop_rate: must be in [0, 1), got "
+                                f"{self.cfg['relay_drop_rate']}")
+        if self.cfg['relay_delay'] < 0.0:
+            raise ScenarioError(f"relay_delay: must be >= 0, got {self.cfg['relay_delay']}")
+        self.rng = random.Random(self.cfg['fault_seed'])
+        self.history = {n: collections.deque() for n in self.names}   # for relay_delay
+        self.good = {}              # the last good odometry message of each robot
+        self.rejects = RejectCounter(self)
+        self.dropped_relays = 0
         self.next_markers = 0
         self.odom_subs = []
         # subscribe to odometry only once every follower listens: the sim, which waits for
@@ -82,8 +102,21 @@ class SupervisorNode(Node):
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
 
+    def checked(self, msg):
+        """The message if usable, else the robot's last good one (None if it has none)."""
+        name = msg.child_frame_id.split('/', 1)[0]
+        field = odometry_problem(msg, self.get_clock().now().nanoseconds,
+                                 self.cfg['max_stamp_age'], self.cfg['max_stamp_lead'])
+        if field is None:
+            self.good[name] = msg
+            return msg
+        self.rejects.reject(f'/{name}/odom', field)
+        return self.good.get(name)
+
     def on_odom_realtime(self, msg):
-        self.latest[msg.child_frame_id.split('/', 1)[0]] = msg
+        msg = self.checked(msg)
+        if msg is not None:
+            self.latest[msg.child_frame_id.split('/', 1)[0]] = msg
 
     def on_timer(self):
         """Realtime: a step at every period with the newest odometry of every robot."""
@@ -91,9 +124,14 @@ class SupervisorNode(Node):
             self.step(self.get_clock().now().nanoseconds, dict(self.latest))
 
     def on_odom(self, msg):
-        """Lockstep: a step once the odometry of every robot for one stamp is in."""
+        """Lockstep: a step once the odometry of every robot for one stamp is in; a rejected
+        message stands in with the robot's last good odometry."""
         ns = stamp_to_ns(msg.header.stamp)
         name = msg.child_frame_id.split('/', 1)[0]
+        good = self.checked(msg)
+        if good is None:
+            return
+        msg = good
         if self.last is not None and ns == self.last[0]:
             self.inbox.setdefault(ns, {})[name] = msg
             if len(self.inbox[ns]) == len(self.names):      # a re-published step: resend
@@ -129,17 +167,24 @@ class SupervisorNode(Node):
         if self.links is None or any(links[k][0] != self.links[k][0] for k in links):
             self.links_pub.publish(make_links(ns, links))
         self.links = links
+        delayed = self.delayed(ns, msgs)
         sent = []
+        drop = self.cfg['relay_drop_rate']
         for n in self.followers:
             asg = self.logic.modes[n]
             wanted = [self.ref] + (list(asg.leaders) if asg is not None else [])
-            relayed = []
+            relayed, dropped = [], []
             for other in dict.fromkeys(wanted):
                 key = (other, n) if (other, n) in links else (n, other)
-                if links[key][0]:
-                    sent.append((self.relay_pub[n], msgs[other]))
-                    relayed.append(other)
-            sent.append((self.supervision_pub[n], make_mode(ns, n, asg, relayed)))
+                if not links[key][0] or delayed[other] is None or \
+                        (drop > 0 and self.rng.random() < drop):
+                    dropped.append(other)
+                    continue
+                out = delayed[other]
+                sent.append((self.relay_pub[n], out))
+                relayed.append((other, stamp_to_ns(out.header.stamp)))
+            self.dropped_relays += len(dropped)
+            sent.append((self.supervision_pub[n], make_mode(ns, n, asg, relayed, dropped)))
         for pub, out in sent:
             pub.publish(out)
         self.last = (ns, sent)
@@ -148,6 +193,21 @@ class SupervisorNode(Node):
             self.next_markers = ns + int(period * 1e9)
             self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
             self.distance_pub.publish(pair_distances(links))
+
+    def delayed(self, ns, msgs):
+        """Each robot's odometry as relayed: the current one, or (relay_delay > 0) the newest
+        that is at least relay_delay old, None while there is none yet."""
+        delay = int(self.cfg['relay_delay'] * 1e9)
+        if delay <= 0:
+            return msgs
+        out = {}
+        for n, m in msgs.items():
+            hist = self.history[n]
+            hist.append((ns, m))
+            while len(hist) > 1 and hist[1][0] <= ns - delay:
+                hist.popleft()
+            out[n] = hist[0][1] if hist[0][0] <= ns - delay else None
+        return out
 
     def on_shutdown(self):
         pass

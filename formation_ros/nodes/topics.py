@@ -30,5 +30,6 @@ def graph_topics(scenario, cmd_vel_stamped=True):
                 (f'/{n}/mode', DIAGNOSTICS, qos.LATCHED)]
         if n != ref:
             out += [(f'/{n}/neighbor_odom', ODOM, qos.STREAM),
-                    (f'/{n}/supervision', DIAGNOSTICS, qos.STREAM)]
+                    (f'/{n}/supervision', DIAGNOSTICS, qos.STREAM),
+                    (f'/{n}/events', DIAGNOSTICS, qos.EVENTS)]
     return out

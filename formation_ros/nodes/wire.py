@@ -12,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 
 from ..core.kinematics import quaternion_to_yaw, yaw_to_quaternion
+from ..core.validation import bad_pose_field, bad_stamp, bad_twist_field
 from ..core.switching import Event, LLAssignment
 from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
 
@@ -93,25 +94,30 @@ def _assignment_values(asg):
             _kv('theta_a', float(asg.theta_a)), _kv('theta_b', float(asg.theta_b))]
 
 
-def make_mode(ns, robot, assignment, relayed=None):
-    """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment); ``relayed``: the
-    robots whose odometry the supervisor relayed to it for this step (supervision only)."""
+def make_mode(ns, robot, assignment, relayed=None, dropped=()):
+    """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment). Supervision only:
+    ``relayed``, [(robot, stamp ns)] of the odometry relayed to it for this step, and
+    ``dropped``, the robots it needed whose relay was dropped (out of range or injected)."""
     st = DiagnosticStatus(level=DiagnosticStatus.OK, name=robot,
                           message='vr' if assignment is None else 'll')
     if assignment is not None:
         st.values = _assignment_values(assignment)
     if relayed is not None:
-        st.values.append(_kv('relayed', ','.join(relayed)))
+        st.values.append(_kv('relayed', ','.join(f'{n}@{s}' for n, s in relayed)))
+        st.values.append(_kv('dropped', ','.join(dropped)))
     return _array(ns, st)
 
 
 def parse_mode(msg):
-    """(stamp ns, LLAssignment or None, relayed names or None) from make_mode's message."""
+    """(stamp ns, LLAssignment or None, [(robot, stamp ns)] relayed or None)."""
     st = msg.status[0]
     vals = _values(st)
     relayed = None
     if 'relayed' in vals:
-        relayed = [n for n in vals['relayed'].split(',') if n]
+        relayed = []
+        for item in filter(None, vals['relayed'].split(',')):
+            name, _, stamp = item.partition('@')
+            relayed.append((name, int(stamp)))
     asg = None
     if st.message == 'll':
         asg = LLAssignment(
@@ -177,3 +183,30 @@ def parse_links(msg):
 
 def finite(*values):
     return all(math.isfinite(x) for x in values)
+
+
+def odometry_problem(msg, now_ns, max_age, max_lead):
+    """The first unusable field of an Odometry message (see core.validation), or None."""
+    p = msg.pose.pose.position
+    o = msg.pose.pose.orientation
+    return (bad_pose_field(p.x, p.y, o.x, o.y, o.z, o.w)
+            or bad_twist_field(msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+            or bad_stamp(stamp_to_ns(msg.header.stamp), now_ns, max_age, max_lead))
+
+
+class RejectCounter:
+    """Counts rejected messages per topic and warns, throttled, naming topic and field."""
+
+    def __init__(self, node):
+        self.node = node
+        self.counts = {}
+
+    def reject(self, topic, field):
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+        self.node.get_logger().warn(
+            f'{topic}: message rejected, {field} unusable ({self.counts[topic]} so far); '
+            'the last good value holds', throttle_duration_sec=1.0)
+
+    @property
+    def total(self):
+        return sum(self.counts.values())
