@@ -39,6 +39,84 @@ def build_graph(context, robots, reference, sim_time=True, record=None):
     return nodes
 
 
+class Graph:
+    """The node graph of a scenario in one process, to drive step by step: spin until a
+    condition holds, take a node out (as if its process died), put a new one in.
+    A context manager: every node and the context are torn down on exit."""
+
+    def __init__(self, params_file, overrides=(), domain_id=None, record=None):
+        from .core.scenario import load_scenario
+        from .nodes.node_params import ALL
+        import yaml
+        self.sc = load_scenario(params_file, [(k, yaml.safe_load(str(v))) for k, v in overrides
+                                              if k not in ALL])
+        self.ctx = rclpy.Context()
+        kwargs = {} if domain_id is None else {'domain_id': domain_id}
+        rclpy.init(args=ros_args(params_file, overrides), context=self.ctx, **kwargs)
+        self.nodes, self.executor = [], None
+        try:
+            self.nodes = build_graph(self.ctx, [rb.name for rb in self.sc.robots],
+                                     self.sc.reference.name,
+                                     sim_time=self.sc.mode == 'lockstep', record=record)
+            # one executor for many nodes: the EventsExecutor is 2.3x faster here
+            self.executor = make_executor(self.ctx, default='events')
+            for n in self.nodes:
+                self.executor.add_node(n)
+        except Exception:
+            self.close()
+            raise
+
+    @property
+    def sim(self):
+        return next(n for n in self.nodes if isinstance(n, SimNode))
+
+    @property
+    def supervisor(self):
+        return next((n for n in self.nodes if isinstance(n, SupervisorNode)), None)
+
+    def node(self, robot):
+        return next(n for n in self.nodes if getattr(n, 'robot', None) == robot)
+
+    def spin_until(self, predicate, timeout=60.0, what='condition'):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            self.executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'{what} not reached within {timeout} s (sim step '
+                                   f'{self.sim.k} of {self.sim.steps})')
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def kill(self, node):
+        """Take a node out without a goodbye, as a SIGKILL would: no zero command, nothing."""
+        self.executor.remove_node(node)
+        self.nodes.remove(node)
+        node.destroy_node()
+
+    def start(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def close(self):
+        if self.executor is not None:
+            self.executor.shutdown(timeout_sec=1.0)
+        for n in reversed(self.nodes):
+            n.on_shutdown()
+            n.destroy_node()
+        self.nodes = []
+        rclpy.try_shutdown(context=self.ctx)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, record=None):
     """Run a scenario through the node graph in this process until the sim is done,
     recording into the bag folder ``record`` if given.
@@ -46,40 +124,11 @@ def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, rec
     Returns (sim, supervisor, wall seconds of the stepping). Every node and the context are
     torn down (the bag finalized) before it returns.
     """
-    from .core.scenario import load_scenario
-    import yaml
-    sc = load_scenario(params_file, [(k, yaml.safe_load(str(v))) for k, v in overrides])
-    ctx = rclpy.Context()
-    kwargs = {} if domain_id is None else {'domain_id': domain_id}
-    rclpy.init(args=ros_args(params_file, overrides), context=ctx, **kwargs)
-    nodes, executor = [], None
-    try:
-        nodes = build_graph(ctx, [rb.name for rb in sc.robots], sc.reference.name,
-                            sim_time=sc.mode == 'lockstep', record=record)
-        # one executor for many nodes: the EventsExecutor is 2.3x faster here
-        executor = make_executor(ctx, default='events')
-        for n in nodes:
-            executor.add_node(n)
-        sim = nodes[-1]
-        sup = next(n for n in nodes if isinstance(n, SupervisorNode))
-        deadline = time.monotonic() + timeout
-        t_start = None
-        while not sim.finished:
-            executor.spin_once(timeout_sec=0.05)
-            if t_start is None and sim.started:
-                t_start = time.monotonic()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'graph did not finish within {timeout} s '
-                                   f'(step {sim.k} of {sim.steps})')
-        # let the last step's commands and events drain
-        end = time.monotonic() + 0.2
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.02)
-        return sim, sup, time.monotonic() - (t_start or time.monotonic())
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        for n in reversed(nodes):
-            n.on_shutdown()
-            n.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+    with Graph(params_file, overrides, domain_id, record) as g:
+        sim = g.sim
+        g.spin_until(lambda: sim.started, timeout, 'graph matched')
+        t_start = time.monotonic()
+        g.spin_until(lambda: sim.finished, timeout, 'end of the run')
+        wall = time.monotonic() - t_start
+        g.spin_for(0.2)             # let the last step's commands and events drain
+        return sim, g.supervisor, wall

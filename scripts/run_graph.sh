@@ -48,6 +48,7 @@ launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the inst
     "$(command -v "$exe")" "$@" >"$out/$log.log" 2>&1 &
   fi
   pids+=($!); labels+=("$log")
+  echo "$log $!" >>"$out/pids"
 }
 
 pids=(); labels=()

@@ -24,18 +24,14 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import Bool, String
 
 from ..core.scenario import ScenarioError
-from ..nodes import qos
+from ..nodes import node_params, qos
 from ..nodes.common import run_node, wall_clock
 from ..nodes.params import declare_own, declare_scenario
 from ..nodes.topics import graph_topics
 
 SCENARIO_TOPIC = '/formation/scenario'
 READY_TOPIC = '/recorder/ready'
-OWN = {
-    'output': ('', 'rosbag2 folder to create (must not exist)'),
-    'chunk_period': (0.1, 'wall seconds between chunk flushes: the most a SIGKILL loses'),
-    'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
-}
+OWN = node_params.RECORDER
 
 
 def rosbags_qos(profile):

@@ -18,16 +18,13 @@ from ..core.follower import ControllerMonitor, FollowerController, InputHold
 from ..core.scenario import ScenarioError
 from ..core.switching import Event
 from ..core.timebase import ns_to_time
-from . import qos
+from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
 from .wire import (RejectCounter, make_event, odometry_problem, odometry_state, parse_mode,
                    robot_of, stamp_to_ns)
 
-OWN = {
-    'max_stamp_age': (1.0, 'reject a message stamped more than this [s] in the past'),
-    'max_stamp_lead': (0.5, 'reject a message stamped more than this [s] in the future'),
-}
+OWN = node_params.FOLLOWER
 
 
 class FollowerNode(RobotNode):

@@ -41,7 +41,8 @@ def declare_scenario(node):
     if flat['robots'] is None:
         raise ScenarioError('robots: missing; pass the scenario file with --params-file')
     schema = parameter_schema(flat)
-    own = set(getattr(node, 'OWN_PARAMETERS', {})) | {'use_sim_time'}
+    from .node_params import ALL
+    own = ALL | {'use_sim_time'}
     unknown = sorted(k for k in overrides if k not in schema and k not in own)
     if unknown:
         raise ScenarioError(f'{unknown[0]}: unknown parameter for this scenario')

@@ -5,18 +5,12 @@ from geometry_msgs.msg import Twist
 
 from ..core.kinematics import finite_command
 from ..core.limits import limit_command, limits_active
-from . import qos
+from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
 from .wire import RejectCounter, odometry_problem, stamp_to_ns
 
-OWN = {
-    'source': ('path', "'path': the scenario's reference path; 'teleop': forward teleop_topic"),
-    'teleop_topic': ('teleop/cmd_vel', 'teleop input (geometry_msgs/Twist), source teleop'),
-    'teleop_timeout': (0.5, 'teleop: a Twist older than this [s] is taken as zero'),
-    'odom_timeout': (0.5, 'realtime: stop when the own odometry is older than this [s] '
-                     '(the base or the sim is gone); 0 disables'),
-}
+OWN = node_params.REFERENCE
 
 
 class ReferenceNode(RobotNode):

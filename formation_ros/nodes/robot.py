@@ -5,14 +5,11 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from ..core.scenario import ScenarioError
-from . import qos
+from . import node_params, qos
 from .params import declare_own, declare_scenario
 from .wire import set_stamp
 
-ROBOT_OWN = {
-    'robot': ('', "this robot's name in the scenario; empty: the node's namespace"),
-    'cmd_vel_stamped': (True, 'publish geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
-}
+ROBOT_OWN = node_params.ROBOT
 
 
 class RobotNode(Node):

@@ -22,23 +22,12 @@ from std_msgs.msg import Bool
 from ..core.kinematics import actuate, rk4_step
 from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
-from . import qos
+from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
 from .wire import make_odometry, set_stamp, stamp_to_ns
 
-OWN = {
-    'cmd_timeout': (0.5, 'a command older than this [s] is taken as zero; 0 disables'),
-    'cmd_vel_stamped': (True, 'subscribe geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
-    'lockstep_timeout': (10.0, 'lockstep: wall seconds to wait for a command before '
-                         'reporting it and taking zero'),
-    'resend_period': (0.5, 'lockstep: wall seconds after which a step is re-published'),
-    'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
-    'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
-                             '(supervisor and the robot itself)'),
-    'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
-                          'and its odometry subscriptions before step 0'),
-}
+OWN = node_params.SIM
 
 
 class SimNode(Node):

@@ -23,7 +23,7 @@ from ..core.collision import robot_distance
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
-from . import qos
+from . import node_params, qos
 from .common import run_node, wall_clock
 from .markers import pair_distances, safety_markers
 from .params import declare_own, declare_scenario
@@ -32,14 +32,7 @@ from .wire import (RejectCounter, make_event, make_links, make_mode, odometry_pr
                    odometry_state, stamp_to_ns)
 
 
-OWN = {
-    'marker_period': (0.1, 'sim seconds between safety-geometry MarkerArrays; 0 disables'),
-    'relay_drop_rate': (0.0, 'fault injection: share [0, 1) of relayed messages dropped'),
-    'relay_delay': (0.0, 'fault injection: relay each robot\'s odometry this late [s]'),
-    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
-    'max_stamp_age': (1.0, 'reject odometry stamped more than this [s] in the past'),
-    'max_stamp_lead': (0.5, 'reject odometry stamped more than this [s] in the future'),
-}
+OWN = node_params.SUPERVISOR
 
 
 class SupervisorNode(Node):

@@ -53,6 +53,23 @@ def compute_metrics(params, trajectory, events):
     }
 
 
+def communication_check(run, baseline):
+    """What lost or late relays did: the steps in which a follower missed one, against the
+    offline runner's numbers for the same scenario (no losses)."""
+    gaps = run.get('relay_gaps') or {}
+    worst = max(gaps.items(), key=lambda kv: kv[1]['steps_missing_a_relay'], default=None)
+    if worst is None or worst[1]['steps_missing_a_relay'] == 0:
+        return ('communication', 'INFO', 'every relay a follower needed arrived')
+    m, b = run['metrics'], baseline['metrics']
+    share = ', '.join(f"{n} {100.0 * g['steps_missing_a_relay'] / max(g['steps'], 1):.1f}%"
+                      for n, g in gaps.items())
+    fe = ', '.join(f'{n} {m["final_formation_error"][n]:.3g} (without losses '
+                   f'{b["final_formation_error"][n]:.3g})' for n in m['final_formation_error'])
+    return ('communication', 'INFO',
+            f'steps missing a relay: {share}; closest approach {m["min_distance"]["value"]:.4f} '
+            f'(without losses {b["min_distance"]["value"]:.4f}); final |z_e|: {fe}')
+
+
 def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=0.05):
     """[(check, 'PASS'|'FAIL'|'INFO', the numbers behind it)]."""
     D, d, R_bar = params['D'], params['d'], params['R_bar']
@@ -82,3 +99,21 @@ def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=
                                       metrics['final_formation_error'].items())
          + f' (tolerance {formation_tolerance:g} m)'),
     ]
+
+
+LIMIT_KEYS = ('v_max', 'omega_max', 'accel_max', 'alpha_max')
+
+
+def limits_check(run, unlimited):
+    """What the actuator limits cost: the paper's guarantees with them against without."""
+    p = run['parameters']
+    on = ', '.join(f'{k} = {p[k]:g}' for k in LIMIT_KEYS if p.get(k, 0) > 0)
+    m, b = run['metrics'], unlimited['metrics']
+
+    def nums(x):
+        ll = x['ll_target_error_max']
+        return (f"closest {x['min_distance']['value']:.4f}, farthest "
+                f"{max(x['max_distance_from_reference'].values()):.4f}, l-l error "
+                f"{'n/a' if ll is None else f'{ll:.2e}'}, final |z_e| max "
+                f"{max(x['final_formation_error'].values()):.3g}, switches {x['switches']}")
+    return ('actuator limits', 'INFO', f'{on}: {nums(m)}; without limits: {nums(b)}')

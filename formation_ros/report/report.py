@@ -5,7 +5,7 @@ import os
 from pathlib import Path
 
 from . import plots
-from .metrics import compute_metrics, verdict
+from .metrics import LIMIT_KEYS, communication_check, compute_metrics, limits_check, verdict
 from .table import format_collision_table
 
 
@@ -24,6 +24,13 @@ def load_run(path):
     return run
 
 
+def offline_baseline(params):
+    """The offline runner on the same scenario: what the run would be without faults."""
+    from ..core.scenario import scenario_from_parameters
+    from ..runner import run_scenario
+    return run_scenario(scenario_from_parameters(dict(params)))
+
+
 def default_output(path):
     p = Path(path)
     if p.is_file():
@@ -40,6 +47,11 @@ def make_report(path, out=None):
     name = params.get('scenario', 'run')
     table = format_collision_table(events, f'Collision information ({name}; {run["source"]})')
     checks = verdict(params, run['metrics'], traj)
+    if run.get('relay_gaps'):
+        checks.append(communication_check(run, offline_baseline(params)))
+    if any(params.get(k, 0) > 0 for k in LIMIT_KEYS):
+        checks.append(limits_check(run, offline_baseline(dict(params, **{
+            k: 0.0 for k in LIMIT_KEYS}))))
     lines = [table, '', 'Verdict']
     lines += [f'  {status:4}  {check}: {why}' for check, status, why in checks]
     text = '\n'.join(lines)

@@ -1,0 +1,53 @@
+"""Every node's own parameters (beyond the scenario's): {name: (default, description)}.
+
+In one place so that a `-p name:=value` given to every process of the graph is known to
+each of them, and a misspelt name is still refused (params.declare_scenario).
+"""
+
+ROBOT = {
+    'robot': ('', "this robot's name in the scenario; empty: the node's namespace"),
+    'cmd_vel_stamped': (True, 'publish geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+}
+
+SIM = {
+    'cmd_timeout': (0.5, 'a command older than this [s] is taken as zero; 0 disables'),
+    'cmd_vel_stamped': (True, 'subscribe geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+    'lockstep_timeout': (10.0, 'lockstep: wall seconds to wait for a command before '
+                         'reporting it and taking zero'),
+    'resend_period': (0.5, 'lockstep: wall seconds after which a step is re-published'),
+    'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
+    'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
+                             '(supervisor and the robot itself)'),
+    'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
+                          'and its odometry subscriptions before step 0'),
+}
+
+SUPERVISOR = {
+    'marker_period': (0.1, 'sim seconds between safety-geometry MarkerArrays; 0 disables'),
+    'relay_drop_rate': (0.0, 'fault injection: share [0, 1) of relayed messages dropped'),
+    'relay_delay': (0.0, 'fault injection: relay each robot\'s odometry this late [s]'),
+    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
+    'max_stamp_age': (1.0, 'reject odometry stamped more than this [s] in the past'),
+    'max_stamp_lead': (0.5, 'reject odometry stamped more than this [s] in the future'),
+}
+
+FOLLOWER = {
+    'max_stamp_age': (1.0, 'reject a message stamped more than this [s] in the past'),
+    'max_stamp_lead': (0.5, 'reject a message stamped more than this [s] in the future'),
+}
+
+REFERENCE = {
+    'source': ('path', "'path': the scenario's reference path; 'teleop': forward teleop_topic"),
+    'teleop_topic': ('teleop/cmd_vel', 'teleop input (geometry_msgs/Twist), source teleop'),
+    'teleop_timeout': (0.5, 'teleop: a Twist older than this [s] is taken as zero'),
+    'odom_timeout': (0.5, 'realtime: stop when the own odometry is older than this [s] '
+                     '(the base or the sim is gone); 0 disables'),
+}
+
+RECORDER = {
+    'output': ('', 'rosbag2 folder to create (must not exist)'),
+    'chunk_period': (0.1, 'wall seconds between chunk flushes: the most a SIGKILL loses'),
+    'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
+}
+
+ALL = {k for spec in (ROBOT, SIM, SUPERVISOR, FOLLOWER, REFERENCE, RECORDER) for k in spec}
