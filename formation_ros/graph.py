@@ -44,7 +44,8 @@ class Graph:
     condition holds, take a node out (as if its process died), put a new one in.
     A context manager: every node and the context are torn down on exit."""
 
-    def __init__(self, params_file, overrides=(), domain_id=None, record=None):
+    def __init__(self, params_file, overrides=(), domain_id=None, record=None,
+                 executor='events'):
         from .core.scenario import load_scenario
         from .nodes.node_params import ALL
         import yaml
@@ -58,8 +59,9 @@ class Graph:
             self.nodes = build_graph(self.ctx, [rb.name for rb in self.sc.robots],
                                      self.sc.reference.name,
                                      sim_time=self.sc.mode == 'lockstep', record=record)
-            # one executor for many nodes: the EventsExecutor is 2.3x faster here
-            self.executor = make_executor(self.ctx, default='events')
+            # one executor for many nodes: the EventsExecutor is 2.3x faster here; tests that
+            # kill a node use the SingleThreadedExecutor, which drops a removed node at once
+            self.executor = make_executor(self.ctx, default=executor)
             for n in self.nodes:
                 self.executor.add_node(n)
         except Exception:
@@ -105,7 +107,8 @@ class Graph:
         if self.executor is not None:
             self.executor.shutdown(timeout_sec=1.0)
         for n in reversed(self.nodes):
-            n.on_shutdown()
+            if hasattr(n, 'on_shutdown'):
+                n.on_shutdown()
             n.destroy_node()
         self.nodes = []
         rclpy.try_shutdown(context=self.ctx)

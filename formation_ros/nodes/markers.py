@@ -29,7 +29,7 @@ def _marker(ns, mid, namespace, kind, rgb, alpha=1.0, width=0.08):
 
 
 def _ring(cx, cy, radius, n=48):
-    return [Point(x=cx + radius * math.cos(a), y=cy + radius * math.sin(a))
+    return [Point(x=float(cx + radius * math.cos(a)), y=float(cy + radius * math.sin(a)))
             for a in (2 * math.pi * k / n for k in range(n + 1))]
 
 
@@ -58,14 +58,14 @@ def safety_markers(ns, sc, poses, modes):
                 dx, dy = b[0] - a[0], b[1] - a[1]
                 norm = math.hypot(dx, dy) or 1.0
                 ext = 2.0 * sc.R_bar / norm
-                m.points = [Point(x=a[0] - ext * dx, y=a[1] - ext * dy),
-                            Point(x=b[0] + ext * dx, y=b[1] + ext * dy)]
+                m.points = [Point(x=float(a[0] - ext * dx), y=float(a[1] - ext * dy)),
+                            Point(x=float(b[0] + ext * dx), y=float(b[1] + ext * dy))]
             elif kind == 'target_P_x':
-                m.pose.position.x, m.pose.position.y = asg.target
+                m.pose.position.x, m.pose.position.y = map(float, asg.target)
             else:
                 poly = accessible_area_polygon(ref, poses[asg.leaders[0]], poses[asg.leaders[1]],
                                                point_ahead(poses[rb.name], sc.D), sc.R_bar)
-                m.points = [Point(x=px, y=py) for px, py in poly]
+                m.points = [Point(x=float(px), y=float(py)) for px, py in poly]
             out.markers.append(m)
     return out
 

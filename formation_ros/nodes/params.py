@@ -2,6 +2,7 @@
 flat, validated by the core. A bad file stops the node with a message naming the parameter."""
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
 from ..core.scenario import ScenarioError, parameter_schema, scenario_from_parameters
@@ -49,14 +50,23 @@ def declare_scenario(node):
     for key, prm in schema.items():
         if key == 'robots':
             continue
+        initial = _TYPES[prm.kind][0] if prm.default is None else prm.default
         try:
-            if prm.default is None:
-                node.declare_parameter(key, _TYPES[prm.kind][0], descriptor(prm))
-            else:
-                node.declare_parameter(key, prm.default, descriptor(prm))
-        except Exception as exc:    # rclpy's type / range errors: name the parameter
-            raise ScenarioError(f'{key}: {exc}') from None
-        value = node.get_parameter(key).value
+            node.declare_parameter(key, initial, descriptor(prm))
+        except Exception as exc:
+            if key not in overrides:
+                raise ScenarioError(f'{key}: {exc}') from None
+            # out of the descriptor's range: read it anyway, so that the core's check below
+            # refuses it with the bound it breaks (the same message as the offline runner)
+            try:
+                node.declare_parameter(key, initial, ParameterDescriptor(
+                    description=prm.description, type=_TYPES[prm.kind][1], read_only=True))
+            except Exception as exc2:           # the wrong type: rclpy names it
+                raise ScenarioError(f'{key}: {exc2}') from None
+        try:
+            value = node.get_parameter(key).value
+        except ParameterUninitializedException:
+            continue                # missing: the core's check names it
         if value is not None:
             flat[key] = list(value) if prm.kind.endswith('array') else value
     return scenario_from_parameters(flat)

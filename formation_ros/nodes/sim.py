@@ -96,6 +96,11 @@ class SimNode(Node):
         if self.lockstep:
             want = step_nanoseconds(self.k, self.dt)
             if stamp is not None and stamp != want:
+                if name in self.absent and stamp < want:
+                    # an absent robot is back (its command, for a step the sim did not wait
+                    # for, came late): wait for it again from the next step on
+                    self.absent.discard(name)
+                    self.get_logger().info(f'{name} commands again: waiting for it each step')
                 return              # a command for another step (a resend): ignore
             if self.started and name not in self.pending:
                 if name in self.absent:

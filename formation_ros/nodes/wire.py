@@ -47,13 +47,15 @@ def make_odometry(robot, ns, pose, v, omega):
     set_stamp(msg.header.stamp, ns)
     msg.header.frame_id = WORLD_FRAME
     msg.child_frame_id = base_frame(robot)
-    msg.pose.pose.position.x = pose[0]
-    msg.pose.pose.position.y = pose[1]
-    q = yaw_to_quaternion(pose[2])
+    # float() everywhere: an int put in a float64 field is serialized as garbage by this
+    # rclpy (6 arrives as 5e-324, -6 as nan)
+    msg.pose.pose.position.x = float(pose[0])
+    msg.pose.pose.position.y = float(pose[1])
+    q = yaw_to_quaternion(float(pose[2]))
     o = msg.pose.pose.orientation
     o.x, o.y, o.z, o.w = q
-    msg.twist.twist.linear.x = v
-    msg.twist.twist.angular.z = omega
+    msg.twist.twist.linear.x = float(v)
+    msg.twist.twist.angular.z = float(omega)
     return msg
 
 
@@ -186,12 +188,15 @@ def finite(*values):
 
 
 def odometry_problem(msg, now_ns, max_age, max_lead):
-    """The first unusable field of an Odometry message (see core.validation), or None."""
+    """The first unusable field of an Odometry message (see core.validation), or None.
+    The stamp is not judged while the node's clock reads 0 (on sim time before the first
+    /clock: a node started in the middle of a run)."""
     p = msg.pose.pose.position
     o = msg.pose.pose.orientation
     return (bad_pose_field(p.x, p.y, o.x, o.y, o.z, o.w)
             or bad_twist_field(msg.twist.twist.linear.x, msg.twist.twist.angular.z)
-            or bad_stamp(stamp_to_ns(msg.header.stamp), now_ns, max_age, max_lead))
+            or (bad_stamp(stamp_to_ns(msg.header.stamp), now_ns, max_age, max_lead)
+                if now_ns > 0 else None))
 
 
 class RejectCounter:
