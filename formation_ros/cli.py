@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -110,6 +111,34 @@ def cmd_bag_info(args):
     return 0
 
 
+def cmd_batch(args):
+    from .batch import format_summary, run_batch, write_batch
+    path = resolve_config(args.config)
+    overrides = [parse_override(s) for s in args.set]
+    if args.dt is not None:
+        overrides.append(('dt', args.dt))
+    t0 = time.perf_counter()
+    rows, summary = run_batch(path, args.samples, args.seed, args.spread_xy, args.spread_theta,
+                              overrides, args.jobs)
+    summary['wall_seconds'] = time.perf_counter() - t0
+    out = args.out or os.path.join('runs', f"batch-{summary['scenario']}-{args.seed}")
+    write_batch(rows, summary, out)
+    print(format_summary(summary))
+    print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['jobs']} processes; "
+          f'table, summary and histogram in {out}')
+    return 0
+
+
+def cmd_make_scenario(args):
+    from .scenarios import formation_scenario, write_scenario
+    doc = formation_scenario(args.followers, name=args.name, scatter=args.scatter,
+                             seed=args.seed, dt=args.dt, duration=args.duration)
+    write_scenario(args.output, doc, f'made by: formation make-scenario {args.followers} '
+                   f'--seed {args.seed} --scatter {args.scatter:g}')
+    print(f'wrote {args.output}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='formation', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
@@ -145,6 +174,26 @@ def build_parser():
     bi = bsub.add_parser('info', help='message counts of a bag')
     bi.add_argument('path')
     bi.set_defaults(func=cmd_bag_info)
+    bt = sub.add_parser('batch', help='many initial conditions, offline, in parallel')
+    bt.add_argument('config')
+    bt.add_argument('--samples', type=int, default=100)
+    bt.add_argument('--seed', type=int, default=1)
+    bt.add_argument('--spread-xy', type=float, help='m; default from the /batch entry or 3')
+    bt.add_argument('--spread-theta', type=float, help='rad; default /batch entry or 0.5')
+    bt.add_argument('--dt', type=float, help='step of every run [s]')
+    bt.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+    bt.add_argument('--jobs', type=int, help='processes (default: the cores)')
+    bt.add_argument('--out', help='output folder (default runs/batch-<scenario>-<seed>)')
+    bt.set_defaults(func=cmd_batch)
+    ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')
+    ms.add_argument('followers', type=int)
+    ms.add_argument('output')
+    ms.add_argument('--name')
+    ms.add_argument('--seed', type=int, default=1)
+    ms.add_argument('--scatter', type=float, default=3.0)
+    ms.add_argument('--dt', type=float, default=1e-3)
+    ms.add_argument('--duration', type=float, default=12.0)
+    ms.set_defaults(func=cmd_make_scenario)
     rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
     rb.add_argument('config')
     rb.set_defaults(func=cmd_robots)

@@ -70,7 +70,8 @@ def test_two_readers_agree_and_every_topic_is_there(recorded):
     for robot in ('reference', 'follower1', 'follower2'):
         assert a[f'/{robot}/odom'] == steps               # from step 0: nothing lost at start
         assert a[f'/{robot}/cmd_vel'] >= steps - 1
-    assert a['/clock'] == steps
+    # /clock every clock_period = 10 ms of sim time, i.e. every 5th step here
+    assert a['/clock'] == len(range(0, steps, 5))
     assert a['/supervisor/events'] == len(sup.events)
     assert a['/supervisor/markers'] >= 1 and a['/formation/scenario'] == 1
 

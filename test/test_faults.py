@@ -302,7 +302,7 @@ def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path):
     assert (bag / 'metadata.yaml').exists()
     counts = rosbags_counts(bag)
     assert counts == mcap_counts(bag)
-    steps = counts['/clock']
+    steps = counts['/reference/odom']
     for r in ('reference', 'follower1', 'follower2'):
         # no command after the last step but the zero Twist each sends when it stops
         assert counts[f'/{r}/cmd_vel'] <= steps + 1

@@ -69,3 +69,17 @@ def test_realtime_graph_runs_on_wall_clock_timers():
     assert first.robot == 'follower2' and first.leaders == ('reference', 'follower1')
     # the reference drove at 5 m/s along +y
     assert sim.pose['reference'][1] == pytest.approx(5.0 * 2.0, rel=0.05)
+
+
+def test_six_followers_graph_in_one_process_equals_the_offline_runner():
+    path = config_path('six_followers')
+    over = [('duration', 3.0)]
+    sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=300)
+    offline = run_scenario(load_scenario(path, over))
+    switch = [e for e in offline['events']
+              if e['kind'] in ('switch_to_ll', 'return_to_vr', 'unresolved')]
+    assert [(e.kind, e.robot, e.t) for e in sup.events] == \
+        [(e['kind'], e['robot'], pytest.approx(e['t'], abs=1e-9)) for e in switch]
+    for name, pose in sim.pose.items():
+        assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
+                                         abs=1e-9)

@@ -18,6 +18,8 @@ SIM = {
     'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
     'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
                              '(supervisor and the robot itself)'),
+    'clock_period': (0.01, 'lockstep: sim seconds between /clock messages (every node on sim '
+                     'time reads it; the control itself runs on the stamps); 0: every step'),
     'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
                           'and its odometry subscriptions before step 0'),
 }

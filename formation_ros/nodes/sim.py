@@ -55,6 +55,7 @@ class SimNode(Node):
         self.absent = set()         # lockstep: robots given up on until they command again
         self.step_wall = None
         self.settled_at = None
+        self.next_clock = 0
         stamped = self.cfg['cmd_vel_stamped']
         self.odom_pub = {}
         self.cmd_sub = {}
@@ -116,9 +117,11 @@ class SimNode(Node):
     def publish_step(self):
         if self.lockstep:
             ns = step_nanoseconds(self.k, self.dt)
-            clk = ClockMsg()
-            set_stamp(clk.clock, ns)
-            self.clock_pub.publish(clk)
+            if ns >= self.next_clock or self.k >= self.steps:
+                self.next_clock = ns + int(self.cfg['clock_period'] * 1e9)
+                clk = ClockMsg()
+                set_stamp(clk.clock, ns)
+                self.clock_pub.publish(clk)
         else:                       # realtime: the ground truth is stamped with the wall
             ns = self.get_clock().now().nanoseconds
         for n in self.names:

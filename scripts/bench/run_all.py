@@ -1,0 +1,189 @@
+#!/usr/bin/env python3
+"""All benchmarks in one run, as a table of ratios measured in this run.
+
+For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
+  runner      the offline runner, steps/s (the limit the graph is compared with)
+  inproc      the node graph in lockstep, every node in one process (EventsExecutor, and
+              the SingleThreadedExecutor for 'inproc-single'), steps/s
+  procs       the node graph in lockstep, one process per node (scripts/run_graph.sh,
+              SingleThreadedExecutor; 'procs-events': FORMATION_EXECUTOR=events), steps/s
+and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
+to the command it causes (p50, p99, max) and missed sim periods.
+
+Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 400]
+                                [--realtime-seconds 60] [--skip-procs]
+Run it on an otherwise idle machine; it prints the machine it ran on.
+"""
+
+import argparse
+import os
+import platform
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
+sys.path.insert(0, ROOT)
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_LOG_DIR', os.path.join(ROOT, 'runs', 'bench_ros_log'))
+
+from formation_ros.core.scenario import load_scenario  # noqa: E402
+from formation_ros.graph import Graph  # noqa: E402
+from formation_ros.runner import run_scenario  # noqa: E402
+from formation_ros.scenarios import formation_scenario, write_scenario  # noqa: E402
+
+DOMAIN = [150]
+
+
+def next_domain():
+    DOMAIN[0] += 1
+    return DOMAIN[0]
+
+
+def scenario_file(n, tmp):
+    if n == 2:
+        return os.path.join(ROOT, 'config', 'paper_outside.yaml')
+    path = os.path.join(tmp, f'bench_{n}.yaml')
+    write_scenario(path, formation_scenario(n, seed=1, dt=1e-3))
+    return path
+
+
+def runner_rate(path, dt, wall=2.0):
+    duration = 0.5
+    while True:
+        sc = load_scenario(path, [('dt', dt), ('duration', duration)])
+        t0 = time.perf_counter()
+        run_scenario(sc, record_every=10**9)
+        el = time.perf_counter() - t0
+        if el > wall / 4 or duration > 1000:
+            return sc.steps / el
+        duration *= 4
+
+
+def inproc_rate(path, dt, steps, executor):
+    over = [('dt', dt), ('duration', steps * dt)]
+    with Graph(path, over, next_domain(), executor=executor) as g:
+        g.spin_until(lambda: g.sim.started, 120, 'start')
+        t0 = time.perf_counter()
+        g.spin_until(lambda: g.sim.finished, 1200, 'end')
+        return g.sim.k / (time.perf_counter() - t0)
+
+
+def sim_log_rate(log):
+    text = open(log).read()
+    stamps = [float(x) for x in re.findall(r'\[(\d+\.\d+)\] \[sim\]: (?:graph matched|done)',
+                                            text)]
+    steps = int(re.search(r'done: (\d+) steps', text).group(1))
+    return steps / (stamps[1] - stamps[0])
+
+
+def procs_rate(path, dt, steps, events=False, mode='lockstep', extra=(), record=False):
+    out = tempfile.mkdtemp(prefix='bench_run_')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()))
+    if events:
+        env['FORMATION_EXECUTOR'] = 'events'
+    args = ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), path, '--dt', str(dt),
+            '--duration', str(steps * dt), '--out', out, '--mode', mode] + list(extra)
+    if not record:
+        args.append('--no-record')
+    proc = subprocess.run(args, env=env, capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f'run_graph failed: {proc.stderr[-2000:]}')
+    return out
+
+
+def realtime_latency(seconds):
+    """Realtime at 100 Hz with the recorder, 2 followers: latencies from the bag."""
+    import numpy as np
+    from formation_ros.bag.reader import find_bag
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    path = os.path.join(ROOT, 'config', 'paper_outside.yaml')
+    out = procs_rate(path, 0.01, int(seconds * 100), mode='realtime',
+                     extra=['-p', 'rate:=100.0'], record=True)
+    odom, cmds = {}, {}
+    with AnyReader([find_bag(out)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        for c, t, raw in r.messages():
+            robot = c.topic.split('/')[1] if c.topic.count('/') == 2 else None
+            if c.topic.endswith('/odom') and robot:
+                m = r.deserialize(raw, c.msgtype)
+                odom.setdefault(robot, []).append(m.header.stamp.sec * 10**9
+                                                  + m.header.stamp.nanosec)
+            elif c.topic.endswith('/cmd_vel') and robot and robot != 'reference':
+                m = r.deserialize(raw, c.msgtype)
+                cmds.setdefault(robot, []).append(m.header.stamp.sec * 10**9
+                                                  + m.header.stamp.nanosec)
+    lat = []
+    for robot, cs in cmds.items():
+        od = np.array(sorted(odom[robot]))
+        # the steady run: from 1 s after the sim's first step to its last (before, the nodes
+        # are still starting; after, the watchdogs stop robots that get no odometry)
+        lo, hi = od[0] + 10**9, od[-1]
+        for c in cs:
+            i = np.searchsorted(od, c, side='right') - 1
+            if i >= 0 and lo <= c <= hi:
+                lat.append((c - od[i]) * 1e-6)
+    ref = np.diff(np.array(sorted(odom['reference']))) * 1e-9
+    missed = int(np.sum(ref > 1.5 / 100.0))
+    lat = np.array(lat)
+    return {'p50': float(np.percentile(lat, 50)), 'p99': float(np.percentile(lat, 99)),
+            'max': float(lat.max()), 'missed': missed, 'periods': len(ref),
+            'seconds': seconds}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--sizes', default='2,3,6,12,24')
+    ap.add_argument('--graph-steps', type=int, default=400)
+    ap.add_argument('--realtime-seconds', type=float, default=60.0)
+    ap.add_argument('--skip-procs', action='store_true')
+    args = ap.parse_args()
+    sizes = [int(x) for x in args.sizes.split(',')]
+    tmp = tempfile.mkdtemp(prefix='bench_')
+    print(f'formation_ros benchmarks, {datetime.now():%Y-%m-%d %H:%M}, {platform.node()}, '
+          f'{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}')
+    rows = []
+    for n in sizes:
+        path = scenario_file(n, tmp)
+        dt = 1e-3
+        row = {'followers': n, 'pairs': (n + 1) * n // 2,
+               'runner': runner_rate(path, dt),
+               'inproc': inproc_rate(path, dt, args.graph_steps, 'events'),
+               'inproc-single': inproc_rate(path, dt, max(args.graph_steps // 2, 50), 'single')}
+        if not args.skip_procs:
+            row['procs'] = sim_log_rate(os.path.join(procs_rate(
+                path, dt, args.graph_steps), 'sim.log'))
+            row['procs-events'] = sim_log_rate(os.path.join(procs_rate(
+                path, dt, args.graph_steps, events=True), 'sim.log'))
+        rows.append(row)
+        print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
+                                               for k, v in row.items()}, flush=True)
+    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-events')
+            if k in rows[0]]
+    print()
+    print('| followers | pairs | ' + ' | '.join(f'{k} steps/s' for k in keys)
+          + ' | ' + ' | '.join(f'{k} / runner' for k in keys[1:])
+          + ' | cost per step vs pairs (inproc) |')
+    print('|' + ' --- |' * (2 + 2 * len(keys)))
+    base = rows[0]
+    for r in rows:
+        growth = (base['inproc'] / r['inproc']) / (r['pairs'] / base['pairs'])
+        print(f"| {r['followers']} | {r['pairs']} | "
+              + ' | '.join(f'{r[k]:,.0f}' for k in keys) + ' | '
+              + ' | '.join(f'{r[k] / r["runner"]:.4f}' for k in keys[1:])
+              + f' | {growth:.2f} |')
+    print('\n(cost per step vs pairs: (cost per step / cost of the first row) divided by '
+          '(pairs / pairs of the first row); <= 1 means growing no faster than the pairs)')
+    if args.realtime_seconds > 0:
+        rt = realtime_latency(args.realtime_seconds)
+        print(f"\nrealtime, 100 Hz, 2 followers, recorder on, {rt['seconds']:g} s: odometry -> "
+              f"command latency p50 {rt['p50']:.2f} ms, p99 {rt['p99']:.2f} ms, max "
+              f"{rt['max']:.2f} ms; missed sim periods {rt['missed']} of {rt['periods']}")
+
+
+if __name__ == '__main__':
+    main()
