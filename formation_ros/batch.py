@@ -124,7 +124,8 @@ def write_batch(rows, summary, out):
 
 def format_summary(s):
     return '\n'.join([
-        f"{s['scenario']}: {s['samples']} samples (seed {s['seed']}, spread +-{s['spread_xy']:g} m,"
+        f"{s['scenario']}: {s['samples']} samples (seed {s['seed']}, "
+        f"spread +-{s['spread_xy']:g} m,"
         f" +-{s['spread_theta']:g} rad; {s['refused_draws']} draws refused), dt = {s['dt']:g} s, "
         f"{s['duration']:g} s",
         f"  free of physical contact: {100 * s['free_of_contact']:.1f}%",

@@ -6,4 +6,5 @@ bash "$here/setup.sh"
 source "$here/env.sh"
 export ROS_LOG_DIR="$ROOT/runs/test_ros_log"
 cd "$ROOT"
+ruff check formation_ros test scripts      # style first: ament's 99 columns, pyflakes
 exec python -m pytest "$@"

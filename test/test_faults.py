@@ -263,7 +263,8 @@ def test_supervisor_killed_nobody_stays_in_ll_and_it_resumes():
         g.spin_until(lambda: sim.k >= k_back + 500, 60, '1 s supervised again')
         assert new.last is not None and not sim.absent
         # the restarted supervisor starts from VR; any l-l phase it runs is its own
-        assert all(m is None or m.t_start >= ns_time(sim, k_stop) for m in new.logic.modes.values())
+        assert all(m is None or m.t_start >= ns_time(sim, k_stop)
+                   for m in new.logic.modes.values())
         p = sim.pose
         assert min(robot_distance(p[a], p[b]) for a in p for b in p if a < b) > 2 * 2.25
 

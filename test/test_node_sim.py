@@ -63,7 +63,8 @@ def test_sim_integrates_a_known_twist_exactly_as_the_core(lockstep):
             assert ns == round(k * 0.01 * 1e9)
             pose, v = odometry_state(fake.odom[n][k])
             assert pose[:2] == pytest.approx(expect[n][:2], abs=1e-12)
-            assert math.remainder(pose[2] - expect[n][2], 2 * math.pi) == pytest.approx(0, abs=1e-12)
+            dth = math.remainder(pose[2] - expect[n][2], 2 * math.pi)
+            assert dth == pytest.approx(0, abs=1e-12)
             assert v == (0.0 if k == 0 else u[n][0])
         for n in ROBOTS:
             fake.send(n, ns, *u[n])

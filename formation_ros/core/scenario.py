@@ -58,7 +58,8 @@ SCENARIO_PARAMETERS = {
     'singular_threshold': Param('double', '|sin(gamma2 - gamma1)| below which B_ll is '
                                 'treated as singular (eq. 16)', 0.05, low=0.0, high=1.0),
     'v_bound': Param('double', 'Bound on |v| of every VR and l-l command [m/s] (saturation '
-                     'near singular B_ll or B_v; a safety net, not an actuator model)', 200.0, low=0.0),
+                     'near singular B_ll or B_v; a safety net, not an actuator model)', 200.0,
+                     low=0.0),
     'omega_bound': Param('double', 'Bound on |omega| of every VR and l-l command [rad/s]',
                          100.0, low=0.0),
     'v_max': Param('double', 'Actuator limit |v| <= v_max [m/s], in the sim and the '

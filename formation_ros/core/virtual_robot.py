@@ -28,7 +28,7 @@ def virtual_robot_pose(pose, r, l):
 
 
 def follower_pose_for(vr_position, theta, r, l):
-    """Inverse of eq. (6): where a follower of heading theta stands for its VR at ``vr_position``."""
+    """Inverse of eq. (6): where a follower of heading theta stands, its VR at ``vr_position``."""
     c, s = math.cos(theta), math.sin(theta)
     return (vr_position[0] + r * s - l * c, vr_position[1] - r * c - l * s, theta)
 

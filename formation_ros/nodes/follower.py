@@ -16,7 +16,6 @@ from nav_msgs.msg import Odometry
 
 from ..core.follower import ControllerMonitor, FollowerController, InputHold
 from ..core.scenario import ScenarioError
-from ..core.switching import Event
 from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node

@@ -12,7 +12,6 @@ frame 'world', the twist is the command applied during the last step). Modes:
 
 import time
 
-import rclpy
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -139,6 +138,10 @@ class SimNode(Node):
         commands, self.pending = self.pending, {}
         for n in self.absent:
             commands.setdefault(n, (0.0, 0.0))
+        self.step_with(commands)
+
+    def step_with(self, commands):
+        """Integrate one step under ``commands``, publish the next, finish at the end."""
         self.integrate(commands)
         self.k += 1
         self.publish_step()
@@ -213,11 +216,7 @@ class SimNode(Node):
                 commands[n] = (0.0, 0.0)
             else:
                 commands[n] = last[1]
-        self.integrate(commands)
-        self.k += 1
-        self.publish_step()
-        if self.k >= self.steps:
-            self.finish()
+        self.step_with(commands)
 
     def on_shutdown(self):
         pass

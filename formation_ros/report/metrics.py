@@ -95,7 +95,7 @@ def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=
          'no l-l phase ended' if ll is None else
          f'max |l - l^d| at the end of a phase {ll:.2e} (tolerance {ll_tolerance:g})'),
         ('formation converged', 'PASS' if worst_form[1] < formation_tolerance else 'FAIL',
-         f'final |z_e|: ' + ', '.join(f'{k} {v:.3g}' for k, v in
+         'final |z_e|: ' + ', '.join(f'{k} {v:.3g}' for k, v in
                                       metrics['final_formation_error'].items())
          + f' (tolerance {formation_tolerance:g} m)'),
     ]

@@ -5,8 +5,8 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
   runner      the offline runner, steps/s (the limit the graph is compared with)
   inproc      the node graph in lockstep, every node in one process (EventsExecutor, and
               the SingleThreadedExecutor for 'inproc-single'), steps/s
-  procs       the node graph in lockstep, one process per node (scripts/run_graph.sh,
-              SingleThreadedExecutor; 'procs-events': FORMATION_EXECUTOR=events), steps/s
+  procs       the node graph in lockstep, one process per node (scripts/run_graph.sh, the
+              EventsExecutor; 'procs-single': FORMATION_EXECUTOR=single), steps/s
 and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
 to the command it causes (p50, p99, max) and missed sim periods.
 
@@ -80,11 +80,10 @@ def sim_log_rate(log):
     return steps / (stamps[1] - stamps[0])
 
 
-def procs_rate(path, dt, steps, events=False, mode='lockstep', extra=(), record=False):
+def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=False):
     out = tempfile.mkdtemp(prefix='bench_run_')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()))
-    if events:
-        env['FORMATION_EXECUTOR'] = 'events'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
+               FORMATION_EXECUTOR='events' if events else 'single')
     args = ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), path, '--dt', str(dt),
             '--duration', str(steps * dt), '--out', out, '--mode', mode] + list(extra)
     if not record:
@@ -155,14 +154,14 @@ def main():
                'inproc': inproc_rate(path, dt, args.graph_steps, 'events'),
                'inproc-single': inproc_rate(path, dt, max(args.graph_steps // 2, 50), 'single')}
         if not args.skip_procs:
+            row['procs-single'] = sim_log_rate(os.path.join(procs_rate(
+                path, dt, args.graph_steps, events=False), 'sim.log'))
             row['procs'] = sim_log_rate(os.path.join(procs_rate(
-                path, dt, args.graph_steps), 'sim.log'))
-            row['procs-events'] = sim_log_rate(os.path.join(procs_rate(
                 path, dt, args.graph_steps, events=True), 'sim.log'))
         rows.append(row)
         print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
                                                for k, v in row.items()}, flush=True)
-    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-events')
+    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-single')
             if k in rows[0]]
     print()
     print('| followers | pairs | ' + ' | '.join(f'{k} steps/s' for k in keys)
