@@ -9,6 +9,7 @@ during the previous step (zero before the first).
 
 import math
 
+from .core.collision import heard_robots, pair_distances
 from .core.follower import ControllerMonitor, FollowerController, InputHold
 from .core.kinematics import actuate, rk4_step, wire_heading
 from .core.limits import limit_command, limits_active
@@ -48,7 +49,7 @@ def run_scenario(sc, record_every=None):
     traj_t, traj = [], {n: [] for n in names}
     modes = {n: [] for n in names}
     n_rejected = n_singular = n_no_link = n_saturated = n_limited = 0
-    path, R_bar, hypot = sc.path, sc.R_bar, math.hypot
+    path, R_bar = sc.path, sc.R_bar
     limited_ref = limits_active(sc)
     for k in range(steps + 1):
         t = step_time(k, dt)
@@ -56,10 +57,9 @@ def run_scenario(sc, record_every=None):
         step_events = logic.update(t, obs)
         if step_events:
             events.extend(step_events)
-        dist = {}
-        for (a, b), key in zip(pairs, keys):
-            pa, pb = obs[a], obs[b]
-            rho = dist[a, b] = dist[b, a] = hypot(pa[0] - pb[0], pa[1] - pb[1])
+        dist = pair_distances(obs, names)
+        for pair, key in zip(pairs, keys):
+            rho = dist[pair]
             if rho < min_pair[key][0]:
                 min_pair[key] = (rho, t)
         for n in followers:
@@ -83,7 +83,7 @@ def run_scenario(sc, record_every=None):
             # what reaches follower n: the reference and its leaders while within R_bar,
             # held for input_timeout when it stops arriving
             hn = hold[n]
-            for m in ((ref,) if asg is None else (ref,) + asg.leaders):
+            for m in heard_robots(ref, asg):
                 if dist[n, m] <= R_bar:
                     hn.put(m, t, (obs[m], speed[m]))
             reference = hn.get(ref, t)

@@ -458,7 +458,9 @@ def test_recorder_on_a_real_full_tmpfs(tmp_path):
         counts = recover_elsewhere(bag, tmp_path / 'copy')
         assert counts['/reference/odom'] > 10
     finally:
-        subprocess.run(['umount', str(mnt)], capture_output=True)
+        if subprocess.run(['umount', str(mnt)], capture_output=True).returncode != 0:
+            subprocess.run(['umount', '-l', str(mnt)], capture_output=True)
+        assert not os.path.ismount(mnt), 'the test tmpfs is still mounted'
 
 
 def recover_elsewhere(bag, dest):

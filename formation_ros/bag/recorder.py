@@ -92,6 +92,11 @@ class BagWriter:
             self.writer.close()
         except OSError as exc:
             self.error = self.error or exc
+            # the file stays as far as it got (recoverable); release it all the same
+            try:
+                self.writer.storage.bio.close()
+            except OSError:
+                pass
             raise
 
 

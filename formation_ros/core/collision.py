@@ -27,3 +27,23 @@ def in_collision(p_i, p_j, D, d):
 def in_contact(p_i, p_j, D):
     """True when the bodies (circles of radius D) touch: rho_ij <= 2 D."""
     return robot_distance(p_i, p_j) <= 2.0 * D
+
+
+def pair_distances(poses, names):
+    """rho_ij (eq. 4) of every pair, both orders as keys: {(a, b): rho, (b, a): rho}."""
+    out = {}
+    hypot = math.hypot
+    for i, a in enumerate(names):
+        pa = poses[a]
+        for b in names[i + 1:]:
+            pb = poses[b]
+            out[a, b] = out[b, a] = hypot(pa[0] - pb[0], pa[1] - pb[1])
+    return out
+
+
+def heard_robots(reference, assignment):
+    """The robots a follower needs to hear: the reference (VR, eq. 9) and, in l-l, its two
+    leaders (eq. 19). Within the communication range R_bar they reach it; beyond, not."""
+    if assignment is None:
+        return (reference,)
+    return (reference,) + tuple(n for n in assignment.leaders if n != reference)

@@ -66,6 +66,3 @@ def run_node(factory, args=None, name='node'):
         rclpy.try_shutdown()
     return code
 
-
-def exit_with(code):
-    sys.exit(code)

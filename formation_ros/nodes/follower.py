@@ -14,7 +14,8 @@ events on ``events``.
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 
-from ..core.follower import ControllerMonitor, FollowerController, InputHold
+from ..core.follower import (ControllerMonitor, FollowerCommand, FollowerController,
+                             InputHold)
 from ..core.scenario import ScenarioError
 from ..core.timebase import ns_to_time
 from . import node_params, qos
@@ -97,7 +98,6 @@ class FollowerNode(RobotNode):
         """Realtime: no supervision for input_timeout -> stop and say so."""
         last = self.last_supervision
         if last is None or (self.now_ns() - last) * 1e-9 > self.sc.input_timeout:
-            from ..core.follower import FollowerCommand
             cmd = FollowerCommand(0.0, 0.0, 'vr', 'no_supervision')
             self.publish_events(self.now_ns(), self.monitor.update(ns_to_time(self.now_ns()),
                                                                    cmd))

@@ -70,7 +70,7 @@ def safety_markers(ns, sc, poses, modes):
     return out
 
 
-def pair_distances(links):
+def distances_message(links):
     """Every pairwise distance as std_msgs/Float64MultiArray, for plots (Foxglove): data[k] is
     the k-th pair in the scenario's robot order; the dimension's label names them."""
     msg = Float64MultiArray()

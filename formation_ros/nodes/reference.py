@@ -5,6 +5,7 @@ from geometry_msgs.msg import Twist
 
 from ..core.kinematics import finite_command
 from ..core.limits import limit_command, limits_active
+from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
@@ -17,11 +18,9 @@ class ReferenceNode(RobotNode):
     def __init__(self, **kwargs):
         super().__init__('reference', OWN, **kwargs)
         if self.robot != self.sc.reference.name:
-            from ..core.scenario import ScenarioError
             raise ScenarioError(f'robot: {self.robot!r} is a follower; the reference is '
                                 f'{self.sc.reference.name!r}')
         if self.cfg['source'] not in ('path', 'teleop'):
-            from ..core.scenario import ScenarioError
             raise ScenarioError(f"source: expected 'path' or 'teleop', got {self.cfg['source']!r}")
         self.t0 = None
         self.teleop = None

@@ -19,13 +19,13 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.collision import robot_distance
+from ..core.collision import heard_robots, pair_distances
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node, wall_clock
-from .markers import pair_distances, safety_markers
+from .markers import distances_message, safety_markers
 from .params import declare_own, declare_scenario
 from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
 from .wire import (RejectCounter, make_event, make_links, make_mode, odometry_problem,
@@ -152,11 +152,9 @@ class SupervisorNode(Node):
         for n in self.names:
             if self.logic.modes[n] is not before[n]:
                 self.mode_pub[n].publish(make_mode(ns, n, self.logic.modes[n]))
-        links = {}
-        for i, a in enumerate(self.names):
-            for b in self.names[i + 1:]:
-                dist = robot_distance(poses[a], poses[b])
-                links[(a, b)] = (dist <= sc.R_bar, dist)
+        dist = pair_distances(poses, self.names)
+        links = {(a, b): (dist[a, b] <= sc.R_bar, dist[a, b])
+                 for i, a in enumerate(self.names) for b in self.names[i + 1:]}
         if self.links is None or any(links[k][0] != self.links[k][0] for k in links):
             self.links_pub.publish(make_links(ns, links))
         self.links = links
@@ -165,11 +163,9 @@ class SupervisorNode(Node):
         drop = self.cfg['relay_drop_rate']
         for n in self.followers:
             asg = self.logic.modes[n]
-            wanted = [self.ref] + (list(asg.leaders) if asg is not None else [])
             relayed, dropped = [], []
-            for other in dict.fromkeys(wanted):
-                key = (other, n) if (other, n) in links else (n, other)
-                if not links[key][0] or delayed[other] is None or \
+            for other in heard_robots(self.ref, asg):
+                if dist[n, other] > sc.R_bar or delayed[other] is None or \
                         (drop > 0 and self.rng.random() < drop):
                     dropped.append(other)
                     continue
@@ -185,7 +181,7 @@ class SupervisorNode(Node):
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
             self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
-            self.distance_pub.publish(pair_distances(links))
+            self.distance_pub.publish(distances_message(links))
 
     def delayed(self, ns, msgs):
         """Each robot's odometry as relayed: the current one, or (relay_delay > 0) the newest
