@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up, then run the paper's outside scenario (Table 1) through the ROS 2 node graph, one
 # process per robot, and print the collision table the supervisor published, beside the
-# offline runner's at the same step.
+# offline runner's at the same step, then the report of the recorded bag (verdict and figures).
 # Usage: scripts/run_paper.sh [paper_outside|paper_inside|FILE] [run_graph.sh options]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -13,3 +13,5 @@ out="$ROOT/runs/${scenario##*/}-$(date +%Y%m%d-%H%M%S)"
 bash "$here/run_graph.sh" "$scenario" --dt "$dt" --out "$out" "$@"
 echo
 formation run "$scenario" --dt "$dt" --json "$out/offline.json" --compare "$out/events.json"
+echo
+formation report "$out" | sed -n '/^Verdict/,$p'
