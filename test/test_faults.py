@@ -151,7 +151,7 @@ def test_supervisor_rejects_bad_odometry_and_keeps_the_last_good():
                 pubs[r].publish(m)
         assert rt.spin_until(lambda: len(got) == 4)          # both steps went through
         assert sup.rejects.counts == {'/follower1/odom': 1}
-        assert sup.good['follower1'].header.stamp.nanosec == 1000
+        assert sup.good['follower1'][1].ns == 1000
     finally:
         rt.close()
 

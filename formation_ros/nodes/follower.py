@@ -21,8 +21,8 @@ from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
-from .wire import (RejectCounter, make_event, odometry_problem, odometry_state, parse_mode,
-                   robot_of, stamp_to_ns)
+from .odom_cdr import decode
+from .wire import RejectCounter, make_event, odometry_problem, odometry_state, parse_mode
 
 OWN = node_params.FOLLOWER
 
@@ -47,7 +47,9 @@ class FollowerNode(RobotNode):
         self.last_supervision = None
         self.done = None            # (ns, (v, w)) of the last step computed
         self.event_pub = self.create_publisher(DiagnosticArray, 'events', qos.EVENTS)
-        self.create_subscription(Odometry, 'neighbor_odom', self.on_neighbor, qos.STREAM)
+        self.create_subscription(Odometry, 'neighbor_odom',
+                                 lambda data: self.on_neighbor(decode(data)), qos.STREAM,
+                                 raw=True)
         self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision, qos.STREAM)
         if not self.lockstep:
             self.create_timer(period, self.on_watchdog)
@@ -65,15 +67,15 @@ class FollowerNode(RobotNode):
     def on_odom(self, msg):
         if not self.valid(msg, f'/{self.robot}/odom'):
             return
-        ns = stamp_to_ns(msg.header.stamp)
+        ns = msg.ns
         self.latest_own = (ns, odometry_state(msg))
         if self.lockstep:
             self.own[ns] = odometry_state(msg)
             self.try_step(ns)
 
     def on_neighbor(self, msg):
-        ns = stamp_to_ns(msg.header.stamp)
-        name = robot_of(msg)
+        ns = msg.ns
+        name = msg.robot
         ok = self.valid(msg, f'/{self.robot}/neighbor_odom ({name})')
         state = odometry_state(msg) if ok else None
         if ok:

@@ -9,7 +9,7 @@ from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
-from .wire import RejectCounter, odometry_problem, stamp_to_ns
+from .wire import RejectCounter, odometry_problem
 
 OWN = node_params.REFERENCE
 
@@ -48,7 +48,7 @@ class ReferenceNode(RobotNode):
             return
         self.last_odom = self.get_clock().now().nanoseconds
         if self.sc.mode == 'lockstep':
-            self.drive(stamp_to_ns(msg.header.stamp))
+            self.drive(msg.ns)
 
     def on_timer(self):
         """Realtime: a command every period, on the node's clock; zero without odometry."""

@@ -7,6 +7,7 @@ from rclpy.node import Node
 from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .params import declare_own, declare_scenario
+from .odom_cdr import decode
 from .wire import set_stamp
 
 ROBOT_OWN = node_params.ROBOT
@@ -29,7 +30,9 @@ class RobotNode(Node):
         self.stamped = self.cfg['cmd_vel_stamped']
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
                                              'cmd_vel', qos.STREAM)
-        self.odom_sub = self.create_subscription(Odometry, 'odom', self.on_odom, qos.STREAM)
+        # raw: odometry is read straight from its CDR bytes (odom_cdr), no message objects
+        self.odom_sub = self.create_subscription(
+            Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM, raw=True)
 
     def publish_cmd(self, ns, v, omega):
         if self.stamped:

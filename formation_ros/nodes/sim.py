@@ -24,7 +24,8 @@ from ..core.timebase import step_nanoseconds
 from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
-from .wire import make_odometry, set_stamp, stamp_to_ns
+from .odom_cdr import OdometryWriter
+from .wire import set_stamp, stamp_to_ns
 
 OWN = node_params.SIM
 
@@ -63,6 +64,7 @@ class SimNode(Node):
             self.cmd_sub[n] = self.create_subscription(
                 TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
                 lambda msg, n=n: self.on_cmd(n, msg), qos.STREAM)
+        self.odom_writer = {n: OdometryWriter(n) for n in self.names}
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
         self.recorder_ready = not self.cfg['wait_for_recorder']
         if not self.recorder_ready:
@@ -125,7 +127,7 @@ class SimNode(Node):
             ns = self.get_clock().now().nanoseconds
         for n in self.names:
             v, w = self.applied[n]
-            self.odom_pub[n].publish(make_odometry(n, ns, self.pose[n], v, w))
+            self.odom_pub[n].publish(self.odom_writer[n].encode(ns, self.pose[n], v, w))
         self.step_wall = time.monotonic()
 
     def integrate(self, commands):
@@ -199,7 +201,7 @@ class SimNode(Node):
             ns = step_nanoseconds(self.k, self.dt)
             for n in self.names:
                 v, w = self.applied[n]
-                self.odom_pub[n].publish(make_odometry(n, ns, self.pose[n], v, w))
+                self.odom_pub[n].publish(self.odom_writer[n].encode(ns, self.pose[n], v, w))
             self.step_wall = time.monotonic() - self.cfg['resend_period'] / 2
 
     def realtime_step(self):

@@ -26,10 +26,11 @@ from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node, wall_clock
 from .markers import distances_message, safety_markers
+from .odom_cdr import decode
 from .params import declare_own, declare_scenario
 from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
 from .wire import (RejectCounter, make_event, make_links, make_mode, odometry_problem,
-                   odometry_state, stamp_to_ns)
+                   odometry_state)
 
 
 OWN = node_params.SUPERVISOR
@@ -90,40 +91,41 @@ class SupervisorNode(Node):
         lockstep = self.sc.mode == 'lockstep'
         self.odom_subs = [self.create_subscription(
             Odometry, f'/{n}/odom', self.on_odom if lockstep else self.on_odom_realtime,
-            qos.STREAM) for n in self.names]
+            qos.STREAM, raw=True) for n in self.names]
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
 
-    def checked(self, msg):
-        """The message if usable, else the robot's last good one (None if it has none)."""
-        name = msg.child_frame_id.split('/', 1)[0]
-        field = odometry_problem(msg, self.get_clock().now().nanoseconds,
+    def checked(self, data):
+        """(bytes, OdomData) of a raw Odometry message if usable, else the robot's last good
+        one (None if it has none)."""
+        d = decode(data)
+        field = odometry_problem(d, self.get_clock().now().nanoseconds,
                                  self.cfg['max_stamp_age'], self.cfg['max_stamp_lead'])
         if field is None:
-            self.good[name] = msg
-            return msg
-        self.rejects.reject(f'/{name}/odom', field)
-        return self.good.get(name)
+            self.good[d.robot] = (data, d)
+            return self.good[d.robot]
+        self.rejects.reject(f'/{d.robot}/odom', field)
+        return self.good.get(d.robot)
 
-    def on_odom_realtime(self, msg):
-        msg = self.checked(msg)
-        if msg is not None:
-            self.latest[msg.child_frame_id.split('/', 1)[0]] = msg
+    def on_odom_realtime(self, data):
+        good = self.checked(data)
+        if good is not None:
+            self.latest[good[1].robot] = good
 
     def on_timer(self):
         """Realtime: a step at every period with the newest odometry of every robot."""
         if len(self.latest) == len(self.names):
             self.step(self.get_clock().now().nanoseconds, dict(self.latest))
 
-    def on_odom(self, msg):
+    def on_odom(self, data):
         """Lockstep: a step once the odometry of every robot for one stamp is in; a rejected
         message stands in with the robot's last good odometry."""
-        ns = stamp_to_ns(msg.header.stamp)
-        name = msg.child_frame_id.split('/', 1)[0]
-        good = self.checked(msg)
+        good = self.checked(data)
         if good is None:
             return
+        # the step is the one the message names, even when its last good stand-in is older
+        ns, name = decode(data).ns, good[1].robot
         msg = good
         if self.last is not None and ns == self.last[0]:
             self.inbox.setdefault(ns, {})[name] = msg
@@ -143,7 +145,7 @@ class SupervisorNode(Node):
     def step(self, ns, msgs):
         sc = self.sc
         t = ns_to_time(ns)
-        state = {n: odometry_state(m) for n, m in msgs.items()}
+        state = {n: odometry_state(m[1]) for n, m in msgs.items()}
         poses = {n: s[0] for n, s in state.items()}
         before = dict(self.logic.modes)
         for ev in self.logic.update(t, poses):
@@ -169,9 +171,9 @@ class SupervisorNode(Node):
                         (drop > 0 and self.rng.random() < drop):
                     dropped.append(other)
                     continue
-                out = delayed[other]
-                sent.append((self.relay_pub[n], out))
-                relayed.append((other, stamp_to_ns(out.header.stamp)))
+                data, d = delayed[other]
+                sent.append((self.relay_pub[n], data))           # the very bytes, relayed
+                relayed.append((other, d.ns))
             self.dropped_relays += len(dropped)
             sent.append((self.supervision_pub[n], make_mode(ns, n, asg, relayed, dropped)))
         for pub, out in sent:

@@ -13,6 +13,7 @@ from nav_msgs.msg import Odometry
 
 from ..core.kinematics import quaternion_to_yaw, yaw_to_quaternion
 from ..core.validation import bad_pose_field, bad_stamp, bad_twist_field
+from .odom_cdr import OdomData
 from ..core.switching import Event, LLAssignment
 from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
 
@@ -38,7 +39,7 @@ def base_frame(robot):
 
 def robot_of(odom):
     """The robot an Odometry message is about, from its child frame '<robot>/base_link'."""
-    return odom.child_frame_id.split('/', 1)[0]
+    return odom_fields(odom).robot
 
 
 def make_odometry(robot, ns, pose, v, omega):
@@ -59,11 +60,20 @@ def make_odometry(robot, ns, pose, v, omega):
     return msg
 
 
-def odometry_state(msg):
-    """(pose (x, y, theta), v) from an Odometry message."""
+def odom_fields(msg):
+    """OdomData of an Odometry message object, or the OdomData itself (odom_cdr.decode)."""
+    if isinstance(msg, OdomData):
+        return msg
     p = msg.pose.pose.position
     o = msg.pose.pose.orientation
-    return (p.x, p.y, quaternion_to_yaw(o.x, o.y, o.z, o.w)), msg.twist.twist.linear.x
+    return OdomData(msg.child_frame_id.split('/', 1)[0], stamp_to_ns(msg.header.stamp), p.x,
+                    p.y, o.x, o.y, o.z, o.w, msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+
+
+def odometry_state(msg):
+    """(pose (x, y, theta), v) from Odometry (a message or OdomData)."""
+    d = odom_fields(msg)
+    return (d.x, d.y, quaternion_to_yaw(d.qx, d.qy, d.qz, d.qw)), d.v
 
 
 # ------------------------------------------------------------------ supervision
@@ -191,12 +201,10 @@ def odometry_problem(msg, now_ns, max_age, max_lead):
     """The first unusable field of an Odometry message (see core.validation), or None.
     The stamp is not judged while the node's clock reads 0 (on sim time before the first
     /clock: a node started in the middle of a run)."""
-    p = msg.pose.pose.position
-    o = msg.pose.pose.orientation
-    return (bad_pose_field(p.x, p.y, o.x, o.y, o.z, o.w)
-            or bad_twist_field(msg.twist.twist.linear.x, msg.twist.twist.angular.z)
-            or (bad_stamp(stamp_to_ns(msg.header.stamp), now_ns, max_age, max_lead)
-                if now_ns > 0 else None))
+    d = odom_fields(msg)
+    return (bad_pose_field(d.x, d.y, d.qx, d.qy, d.qz, d.qw)
+            or bad_twist_field(d.v, d.omega)
+            or (bad_stamp(d.ns, now_ns, max_age, max_lead) if now_ns > 0 else None))
 
 
 class RejectCounter:

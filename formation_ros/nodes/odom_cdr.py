@@ -1,0 +1,89 @@
+"""nav_msgs/Odometry as CDR bytes, without building message objects.
+
+A node of the graph takes and gives about ten Odometry messages per step; rclpy builds ~15
+nested Python objects for each one it takes (scripts/bench: a raw round trip is 2.5x faster).
+So the sim publishes, the supervisor relays (the very bytes) and the nodes read odometry as
+raw CDR. Writing patches the values into a template serialized by rclpy itself for that
+robot's frame names; reading follows the CDR layout (little endian, alignment relative to
+the payload after the 4-byte encapsulation header) and is tested against rclpy's own
+deserialization (test_odom_cdr.py).
+"""
+
+import struct
+import typing
+
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+
+from ..core.kinematics import yaw_to_quaternion
+
+_LE = b'\x00\x01'               # CDR little endian encapsulation
+_STAMP = struct.Struct('<iI')
+_POSE = struct.Struct('<7d')    # position x y z, orientation x y z w
+_TWIST = struct.Struct('<6d')   # linear x y z, angular x y z
+_U32 = struct.Struct('<I')
+
+
+class OdomData(typing.NamedTuple):
+    """The fields of an Odometry message the graph uses."""
+
+    robot: str          # from child_frame_id '<robot>/base_link'
+    ns: int             # header.stamp in nanoseconds
+    x: float
+    y: float
+    qx: float
+    qy: float
+    qz: float
+    qw: float
+    v: float            # twist.linear.x
+    omega: float        # twist.angular.z
+
+
+def _align(offset, n):
+    """Offset aligned to n, relative to the payload start at byte 4."""
+    rel = offset - 4
+    return offset + (-rel) % n
+
+
+def _layout(data):
+    """(stamp offset, child_frame_id, pose offset, twist offset) of serialized Odometry."""
+    if data[:2] != _LE:
+        raise ValueError('odometry: only little-endian CDR is read')
+    off = 4 + _STAMP.size
+    flen = _U32.unpack_from(data, off)[0]
+    off = _align(off + 4 + flen, 4)
+    clen = _U32.unpack_from(data, off)[0]
+    child = bytes(data[off + 4:off + 4 + clen - 1]).decode('utf-8', 'replace')
+    off = _align(off + 4 + clen, 8)
+    pose = off
+    twist = pose + _POSE.size + 36 * 8
+    return 4, child, pose, twist
+
+
+def decode(data):
+    """OdomData from serialized nav_msgs/Odometry bytes."""
+    stamp, child, pose, twist = _layout(data)
+    sec, nsec = _STAMP.unpack_from(data, stamp)
+    x, y, _, qx, qy, qz, qw = _POSE.unpack_from(data, pose)
+    vx, _, _, _, _, wz = _TWIST.unpack_from(data, twist)
+    return OdomData(child.split('/', 1)[0], sec * 1_000_000_000 + nsec, x, y, qx, qy, qz, qw,
+                    vx, wz)
+
+
+class OdometryWriter:
+    """Serialized Odometry of one robot (frame 'world', child '<robot>/base_link')."""
+
+    def __init__(self, robot, frame='world'):
+        msg = Odometry()
+        msg.header.frame_id = frame
+        msg.child_frame_id = f'{robot}/base_link'
+        self.template = bytearray(serialize_message(msg))
+        self.stamp, _, self.pose, self.twist = _layout(self.template)
+
+    def encode(self, ns, pose, v, omega):
+        buf = bytearray(self.template)
+        _STAMP.pack_into(buf, self.stamp, *divmod(int(ns), 1_000_000_000))
+        qx, qy, qz, qw = yaw_to_quaternion(float(pose[2]))
+        _POSE.pack_into(buf, self.pose, float(pose[0]), float(pose[1]), 0.0, qx, qy, qz, qw)
+        _TWIST.pack_into(buf, self.twist, float(v), 0.0, 0.0, 0.0, 0.0, float(omega))
+        return bytes(buf)
