@@ -6,7 +6,8 @@ So the sim publishes, the supervisor relays (the very bytes) and the nodes read 
 raw CDR. Writing patches the values into a template serialized by rclpy itself for that
 robot's frame names; reading follows the CDR layout (little endian, alignment relative to
 the payload after the 4-byte encapsulation header) and is tested against rclpy's own
-deserialization (test_odom_cdr.py).
+serialization both ways (test_odom_cdr.py; padding bytes are unspecified in CDR, so the
+tests compare messages, not bytes). Commands (TwistStamped) travel the same way.
 """
 
 import struct
@@ -85,5 +86,44 @@ class OdometryWriter:
         _STAMP.pack_into(buf, self.stamp, *divmod(int(ns), 1_000_000_000))
         qx, qy, qz, qw = yaw_to_quaternion(float(pose[2]))
         _POSE.pack_into(buf, self.pose, float(pose[0]), float(pose[1]), 0.0, qx, qy, qz, qw)
+        _TWIST.pack_into(buf, self.twist, float(v), 0.0, 0.0, 0.0, 0.0, float(omega))
+        return bytes(buf)
+
+
+# ---------------------------------------------------------------- commands
+
+def decode_twist_stamped(data):
+    """(stamp ns, v, omega) from serialized geometry_msgs/TwistStamped bytes."""
+    if data[:2] != _LE:
+        raise ValueError('cmd_vel: only little-endian CDR is read')
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    flen = _U32.unpack_from(data, 4 + _STAMP.size)[0]
+    off = _align(4 + _STAMP.size + 4 + flen, 8)
+    vx, _, _, _, _, wz = _TWIST.unpack_from(data, off)
+    return sec * 1_000_000_000 + nsec, vx, wz
+
+
+def decode_twist(data):
+    """(None, v, omega) from serialized geometry_msgs/Twist bytes."""
+    if data[:2] != _LE:
+        raise ValueError('cmd_vel: only little-endian CDR is read')
+    vx, _, _, _, _, wz = _TWIST.unpack_from(data, 4)
+    return None, vx, wz
+
+
+class TwistStampedWriter:
+    """Serialized TwistStamped of one robot (frame '<robot>/base_link')."""
+
+    def __init__(self, robot):
+        from geometry_msgs.msg import TwistStamped
+        msg = TwistStamped()
+        msg.header.frame_id = f'{robot}/base_link'
+        self.template = bytearray(serialize_message(msg))
+        flen = _U32.unpack_from(self.template, 4 + _STAMP.size)[0]
+        self.twist = _align(4 + _STAMP.size + 4 + flen, 8)
+
+    def encode(self, ns, v, omega):
+        buf = bytearray(self.template)
+        _STAMP.pack_into(buf, 4, *divmod(int(ns), 1_000_000_000))
         _TWIST.pack_into(buf, self.twist, float(v), 0.0, 0.0, 0.0, 0.0, float(omega))
         return bytes(buf)

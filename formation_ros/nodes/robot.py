@@ -7,8 +7,7 @@ from rclpy.node import Node
 from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .params import declare_own, declare_scenario
-from .odom_cdr import decode
-from .wire import set_stamp
+from .odom_cdr import TwistStampedWriter, decode
 
 ROBOT_OWN = node_params.ROBOT
 
@@ -28,6 +27,7 @@ class RobotNode(Node):
         self.robot = name
         self.finished = False
         self.stamped = self.cfg['cmd_vel_stamped']
+        self.cmd_writer = TwistStampedWriter(self.robot)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
                                              'cmd_vel', qos.STREAM)
         # raw: odometry is read straight from its CDR bytes (odom_cdr), no message objects
@@ -35,15 +35,12 @@ class RobotNode(Node):
             Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM, raw=True)
 
     def publish_cmd(self, ns, v, omega):
-        if self.stamped:
-            msg = TwistStamped()
-            set_stamp(msg.header.stamp, ns)
-            msg.header.frame_id = f'{self.robot}/base_link'
-            tw = msg.twist
-        else:
-            msg = tw = Twist()
-        tw.linear.x = float(v)
-        tw.angular.z = float(omega)
+        if self.stamped:        # as CDR bytes from a template (odom_cdr), no message object
+            self.cmd_pub.publish(self.cmd_writer.encode(ns, v, omega))
+            return
+        msg = Twist()
+        msg.linear.x = float(v)
+        msg.angular.z = float(omega)
         self.cmd_pub.publish(msg)
 
     def on_odom(self, msg):

@@ -24,8 +24,8 @@ from ..core.timebase import step_nanoseconds
 from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
-from .odom_cdr import OdometryWriter
-from .wire import set_stamp, stamp_to_ns
+from .odom_cdr import OdometryWriter, decode_twist, decode_twist_stamped
+from .wire import set_stamp
 
 OWN = node_params.SIM
 
@@ -63,7 +63,8 @@ class SimNode(Node):
             self.odom_pub[n] = self.create_publisher(Odometry, f'/{n}/odom', qos.STREAM)
             self.cmd_sub[n] = self.create_subscription(
                 TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
-                lambda msg, n=n: self.on_cmd(n, msg), qos.STREAM)
+                lambda data, n=n: self.on_cmd(n, data), qos.STREAM, raw=True)
+        self.read_cmd = decode_twist_stamped if stamped else decode_twist
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
         self.recorder_ready = not self.cfg['wait_for_recorder']
@@ -77,16 +78,12 @@ class SimNode(Node):
             f'{self.steps} steps')
 
     # -------------------------------------------------------------- commands
-    def on_cmd(self, name, msg):
+    def on_cmd(self, name, data):
+        """A raw TwistStamped (or Twist) command: read straight from its CDR bytes."""
         if self.finished:
             return
-        if isinstance(msg, TwistStamped):
-            stamp = stamp_to_ns(msg.header.stamp)
-            tw = msg.twist
-        else:
-            stamp = None
-            tw = msg
-        u = (tw.linear.x, tw.angular.z)
+        stamp, v, w = self.read_cmd(data)
+        u = (v, w)
         field = bad_twist_field(*u)
         if field is not None:
             # rejected: counted, named, and the last good command holds (never integrated)
