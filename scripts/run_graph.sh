@@ -100,7 +100,7 @@ wait "$sim_pid"; sim_rc=$?
 [ "$sim_rc" -ne 0 ] && { echo "formation_ros: sim exited with $sim_rc" >&2; tail -n 5 "$out/sim.log" >&2; status=1; }
 
 if [ "$status" -eq 0 ]; then
-  formation events --json "$out/events.json" \
+  formation events --wait 30 --json "$out/events.json" \
     --title "Collision information ($name; node graph, $mode, dt = $dt s, published by the supervisor)" \
     || status=1
 fi
