@@ -39,7 +39,7 @@ def run_node(factory, args=None, name='node'):
     code = 0
     try:
         node = factory()
-        # one node per process: the EventsExecutor (1.65x the steps/s of the
+        # one node per process: the EventsExecutor (2-3x the steps/s of the
         # SingleThreadedExecutor here, scripts/bench); FORMATION_EXECUTOR=single to compare
         executor = make_executor(default='events')
         executor.add_node(node)
