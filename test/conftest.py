@@ -7,7 +7,11 @@ import pytest
 from formation_ros.core.scenario import load_scenario
 from formation_ros.runner import run_scenario
 
-CONFIG = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'config')
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(ROOT, 'config')
+# also when pytest is run by hand: discovery stays on this machine, logs in runs/
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_LOG_DIR', os.path.join(ROOT, 'runs', 'test_ros_log'))
 
 
 def config_path(name):
