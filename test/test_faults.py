@@ -453,7 +453,7 @@ def test_recorder_on_a_real_full_tmpfs(tmp_path):
         pytest.skip('cannot mount a tmpfs here (not root or no permission)')
     try:
         bag = mnt / 'bag'
-        error = record_odometry(tmp_path, bag, 2000, 0)
+        error = record_odometry(tmp_path, bag, 400, 0)     # ~720 B each: 48 kB fills
         assert isinstance(error, OSError) and error.errno == errno.ENOSPC
         counts = recover_elsewhere(bag, tmp_path / 'copy')
         assert counts['/reference/odom'] > 10
