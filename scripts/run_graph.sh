@@ -9,6 +9,10 @@
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$here/env.sh"
+# one node per process: Fast DDS writes each message in the publishing thread instead of
+# handing it to its own thread; measured here x1.35-1.55 lockstep steps/s across processes
+# (docs/performance.md). The one-process graph is faster with the default, so only here.
+export RMW_FASTRTPS_PUBLICATION_MODE="${RMW_FASTRTPS_PUBLICATION_MODE:-SYNCHRONOUS}"
 
 scenario=paper_outside
 if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi

@@ -6,11 +6,13 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
   inproc      the node graph in lockstep, every node in one process (EventsExecutor, and
               the SingleThreadedExecutor for 'inproc-single'), steps/s
   procs       the node graph in lockstep, one process per node (scripts/run_graph.sh, the
-              EventsExecutor; 'procs-single': FORMATION_EXECUTOR=single), steps/s
+              EventsExecutor, Fast DDS synchronous publication as run_graph.sh sets it;
+              'procs-single': FORMATION_EXECUTOR=single; 'procs-async': Fast DDS's
+              asynchronous default), steps/s
 and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
 to the command it causes (p50, p99, max) and missed sim periods.
 
-Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 400]
+Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 1000]
                                 [--realtime-seconds 60] [--skip-procs]
 Run it on an otherwise idle machine; it prints the machine it ran on.
 """
@@ -80,10 +82,12 @@ def sim_log_rate(log):
     return steps / (stamps[1] - stamps[0])
 
 
-def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=False):
+def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=False,
+               publication='SYNCHRONOUS'):
     out = tempfile.mkdtemp(prefix='bench_run_')
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
-               FORMATION_EXECUTOR='events' if events else 'single')
+               FORMATION_EXECUTOR='events' if events else 'single',
+               RMW_FASTRTPS_PUBLICATION_MODE=publication)
     args = ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), path, '--dt', str(dt),
             '--duration', str(steps * dt), '--out', out, '--mode', mode] + list(extra)
     if not record:
@@ -137,7 +141,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--sizes', default='2,3,6,12,24')
-    ap.add_argument('--graph-steps', type=int, default=400)
+    ap.add_argument('--graph-steps', type=int, default=1000)
     ap.add_argument('--realtime-seconds', type=float, default=60.0)
     ap.add_argument('--skip-procs', action='store_true')
     args = ap.parse_args()
@@ -158,11 +162,14 @@ def main():
                 path, dt, args.graph_steps, events=False), 'sim.log'))
             row['procs'] = sim_log_rate(os.path.join(procs_rate(
                 path, dt, args.graph_steps, events=True), 'sim.log'))
+            row['procs-async'] = sim_log_rate(os.path.join(procs_rate(
+                path, dt, args.graph_steps, events=True, publication='ASYNCHRONOUS'),
+                'sim.log'))
         rows.append(row)
         print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
                                                for k, v in row.items()}, flush=True)
-    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-single')
-            if k in rows[0]]
+    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-single',
+                        'procs-async') if k in rows[0]]
     print()
     print('| followers | pairs | ' + ' | '.join(f'{k} steps/s' for k in keys)
           + ' | ' + ' | '.join(f'{k} / runner' for k in keys[1:])
