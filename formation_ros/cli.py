@@ -12,13 +12,17 @@ from .report.table import format_collision_table, format_summary
 from .runner import run_scenario
 
 
-def _scenario(args):
+def _overrides(args):
+    """(key, value) from --set, --dt and --duration (where the subcommand has them)."""
     overrides = [parse_override(s) for s in args.set]
-    if args.dt is not None:
-        overrides.append(('dt', args.dt))
-    if args.duration is not None:
-        overrides.append(('duration', args.duration))
-    return load_scenario(resolve_config(args.config), overrides)
+    for key in ('dt', 'duration'):
+        if getattr(args, key, None) is not None:
+            overrides.append((key, getattr(args, key)))
+    return overrides
+
+
+def _scenario(args):
+    return load_scenario(resolve_config(args.config), _overrides(args))
 
 
 def cmd_run(args):
@@ -114,12 +118,9 @@ def cmd_bag_info(args):
 def cmd_batch(args):
     from .batch import format_summary, run_batch, write_batch
     path = resolve_config(args.config)
-    overrides = [parse_override(s) for s in args.set]
-    if args.dt is not None:
-        overrides.append(('dt', args.dt))
     t0 = time.perf_counter()
     rows, summary = run_batch(path, args.samples, args.seed, args.spread_xy, args.spread_theta,
-                              overrides, args.jobs)
+                              _overrides(args), args.jobs)
     summary['wall_seconds'] = time.perf_counter() - t0
     out = args.out or os.path.join('runs', f"batch-{summary['scenario']}-{args.seed}")
     write_batch(rows, summary, out)

@@ -5,7 +5,11 @@ import os
 import time
 
 import rclpy
+from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
+
+from formation_ros.core.kinematics import yaw_to_quaternion
+from formation_ros.nodes.wire import set_stamp
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
@@ -57,3 +61,22 @@ def params_args(path, **params):
     for k, v in params.items():
         args += ['-p', f'{k}:={v}']
     return args
+
+
+def make_odometry(robot, ns, pose, v, omega):
+    """An Odometry message object as the sim sends it (the nodes use odom_cdr; tests publish
+    these, and test_odom_cdr checks the codec against them)."""
+    msg = Odometry()
+    set_stamp(msg.header.stamp, ns)
+    msg.header.frame_id = 'world'
+    msg.child_frame_id = f'{robot}/base_link'
+    # float() everywhere: an int put in a float64 field is serialized as garbage by this
+    # rclpy (6 arrives as 5e-324, -6 as nan)
+    msg.pose.pose.position.x = float(pose[0])
+    msg.pose.pose.position.y = float(pose[1])
+    q = yaw_to_quaternion(float(pose[2]))
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    msg.twist.twist.linear.x = float(v)
+    msg.twist.twist.angular.z = float(omega)
+    return msg

@@ -19,13 +19,12 @@ from formation_ros.bag.recover import recover
 from formation_ros.core.scenario import load_scenario
 from formation_ros.graph import run_in_process
 from formation_ros.nodes import qos
-from formation_ros.nodes.wire import make_odometry
 from formation_ros.report.report import load_run, make_report
 from formation_ros.report.table import collision_rows
 from formation_ros.runner import run_scenario
 
 from conftest import config_path
-from ros_helpers import RosTest, fresh_domain, params_args
+from ros_helpers import RosTest, fresh_domain, make_odometry, params_args
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PATH = config_path('paper_outside')

@@ -24,11 +24,11 @@ from formation_ros.graph import Graph
 from formation_ros.nodes import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import make_mode, make_odometry, parse_event, set_stamp
+from formation_ros.nodes.wire import make_mode, parse_event, set_stamp
 from formation_ros.runner import run_scenario
 
 from conftest import config_path
-from ros_helpers import RosTest, fresh_domain, params_args
+from ros_helpers import RosTest, fresh_domain, make_odometry, params_args
 from test_bag import mcap_counts, rosbags_counts
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

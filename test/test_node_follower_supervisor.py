@@ -15,11 +15,11 @@ from formation_ros.core.switching import LLAssignment, SwitchingLogic
 from formation_ros.nodes import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import (make_mode, make_odometry, parse_event,
+from formation_ros.nodes.wire import (make_mode, parse_event,
                                       parse_links, parse_mode, stamp_to_ns)
 
 from conftest import config_path
-from ros_helpers import RosTest, params_args
+from ros_helpers import RosTest, make_odometry, params_args
 
 UP = math.pi / 2
 PATH = config_path('paper_outside')

@@ -7,7 +7,8 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 
 from formation_ros.nodes.odom_cdr import OdometryWriter, decode
-from formation_ros.nodes.wire import make_odometry
+
+from ros_helpers import make_odometry
 
 
 @pytest.mark.parametrize('robot', ['r', 'ref', 'reference', 'follower1', 'follower12', 'a' * 37])

@@ -6,16 +6,13 @@ the same double).
 Topic names (relative to a robot's namespace unless absolute) are in README, 'Topics'.
 """
 
-import math
-
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from nav_msgs.msg import Odometry
 
-from ..core.kinematics import quaternion_to_yaw, yaw_to_quaternion
-from ..core.validation import bad_pose_field, bad_stamp, bad_twist_field
-from .odom_cdr import OdomData
+from ..core.kinematics import quaternion_to_yaw
 from ..core.switching import Event, LLAssignment
 from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
+from ..core.validation import bad_pose_field, bad_stamp, bad_twist_field
+from .odom_cdr import OdomData
 
 WORLD_FRAME = 'world'
 
@@ -32,33 +29,6 @@ def set_stamp(stamp, ns):
 
 
 # ------------------------------------------------------------------ odometry
-
-def base_frame(robot):
-    return f'{robot}/base_link'
-
-
-def robot_of(odom):
-    """The robot an Odometry message is about, from its child frame '<robot>/base_link'."""
-    return odom_fields(odom).robot
-
-
-def make_odometry(robot, ns, pose, v, omega):
-    """Odometry of the sim: pose in 'world', twist = the command applied during the last step."""
-    msg = Odometry()
-    set_stamp(msg.header.stamp, ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.child_frame_id = base_frame(robot)
-    # float() everywhere: an int put in a float64 field is serialized as garbage by this
-    # rclpy (6 arrives as 5e-324, -6 as nan)
-    msg.pose.pose.position.x = float(pose[0])
-    msg.pose.pose.position.y = float(pose[1])
-    q = yaw_to_quaternion(float(pose[2]))
-    o = msg.pose.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    msg.twist.twist.linear.x = float(v)
-    msg.twist.twist.angular.z = float(omega)
-    return msg
-
 
 def odom_fields(msg):
     """OdomData of an Odometry message object, or the OdomData itself (odom_cdr.decode)."""
@@ -191,10 +161,6 @@ def make_links(ns, links):
 
 def parse_links(msg):
     return {st.name: st.message == 'up' for st in msg.status}
-
-
-def finite(*values):
-    return all(math.isfinite(x) for x in values)
 
 
 def odometry_problem(msg, now_ns, max_age, max_lead):
