@@ -27,6 +27,7 @@ setup(
             'formation = formation_ros.cli:main',
             'sim = formation_ros.nodes.sim:main',
             'supervisor = formation_ros.nodes.supervisor:main',
+            'world = formation_ros.nodes.world:main',
             'reference = formation_ros.nodes.reference:main',
             'follower = formation_ros.nodes.follower:main',
             'recorder = formation_ros.bag.recorder:main',

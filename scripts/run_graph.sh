@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Run a scenario through the ROS 2 node graph, one process per robot plus the supervisor and
-# the sim, and print the collision table the supervisor published.
+# Run a scenario through the ROS 2 node graph, one process per robot plus the world (the sim
+# and the supervisor in one process), and print the collision table the supervisor published.
 # Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
-#                             [--out DIR] [--no-record] [-p name:=value ...]
+#                             [--out DIR] [--no-record] [--layout robots|nodes]
+#                             [-p name:=value ...]
 # Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record.
+# --layout nodes: the sim and the supervisor in processes of their own too (one per node).
 # SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
@@ -16,7 +18,7 @@ export RMW_FASTRTPS_PUBLICATION_MODE="${RMW_FASTRTPS_PUBLICATION_MODE:-SYNCHRONO
 
 scenario=paper_outside
 if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi
-dt=0.002; duration=""; mode=lockstep; out=""; record=1; extra=()
+dt=0.002; duration=""; mode=lockstep; out=""; record=1; layout=robots; extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --dt) dt="$2"; shift 2 ;;
@@ -24,11 +26,13 @@ while [ $# -gt 0 ]; do
     --mode) mode="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --no-record) record=0; shift ;;
+    --layout) layout="$2"; shift 2 ;;
     -p) extra+=(-p "$2"); shift 2 ;;
     *) echo "run_graph: unknown option $1" >&2; exit 2 ;;
   esac
 done
 
+case "$layout" in robots|nodes) ;; *) echo "run_graph: --layout: expected robots or nodes, got '$layout'" >&2; exit 2 ;; esac
 float() { python -c 'import sys; print(float(sys.argv[1]))' "$1"; }  # ROS params are typed
 dt="$(float "$dt")" || exit 2
 [ -n "$duration" ] && { duration="$(float "$duration")" || exit 2; }
@@ -78,17 +82,25 @@ if [ "$record" -eq 1 ]; then
   rec_pid=${pids[-1]}
   simargs=(-p wait_for_recorder:=true)
 fi
-launch supervisor supervisor "${params[@]}" "${simtime[@]}"
+[ "$layout" = nodes ] && launch supervisor supervisor "${params[@]}" "${simtime[@]}"
 for r in "${robots[@]}"; do
   if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
   launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"
 done
-launch sim sim "${params[@]}" "${simargs[@]}"
+if [ "$layout" = nodes ]; then
+  launch sim sim "${params[@]}" "${simargs[@]}"
+  simlog="$out/sim.log"
+else            # the world sets each node's clock itself: the sim is the clock's source
+  launch world world "${params[@]}" "${simargs[@]}"
+  simlog="$out/world.log"
+fi
 sim_pid=${pids[-1]}
+sim_done() { grep -q '\[sim\]: done:' "$simlog" 2>/dev/null; }
 
-# lockstep: the sim reports the end by exiting; every other process must still be alive
+# lockstep: the sim reports the end by exiting (the world: by its log; it stays up for the
+# supervisor's latched events); every other process must still be alive
 status=0
-while kill -0 "$sim_pid" 2>/dev/null; do
+while kill -0 "$sim_pid" 2>/dev/null && { [ "$layout" = nodes ] || ! sim_done; }; do
   for i in "${!pids[@]}"; do
     if ! kill -0 "${pids[$i]}" 2>/dev/null && [ "${pids[$i]}" != "$sim_pid" ]; then
       wait "${pids[$i]}"; rc=$?
@@ -100,8 +112,11 @@ while kill -0 "$sim_pid" 2>/dev/null; do
   done
   sleep 0.2
 done
-wait "$sim_pid"; sim_rc=$?
-[ "$sim_rc" -ne 0 ] && { echo "formation_ros: sim exited with $sim_rc" >&2; tail -n 5 "$out/sim.log" >&2; status=1; }
+if [ "$layout" = nodes ] || ! kill -0 "$sim_pid" 2>/dev/null; then
+  wait "$sim_pid"; sim_rc=$?
+  [ "$sim_rc" -ne 0 ] && { echo "formation_ros: ${labels[-1]} exited with $sim_rc" >&2; tail -n 5 "$simlog" >&2; status=1; }
+  [ "$layout" = robots ] && [ "$sim_rc" -eq 0 ] && { echo "formation_ros: world exited early" >&2; status=1; }
+fi
 
 if [ "$status" -eq 0 ]; then
   formation events --wait 30 --json "$out/events.json" \
@@ -110,7 +125,7 @@ if [ "$status" -eq 0 ]; then
 fi
 stop_all
 for i in "${!pids[@]}"; do
-  [ "${pids[$i]}" = "$sim_pid" ] && continue
+  [ "${pids[$i]}" = "$sim_pid" ] && [ "$layout" = nodes ] && continue
   [ "${pids[$i]}" = "$rec_pid" ] && continue
   wait "${pids[$i]}"; rc=$?
   if [ "$rc" -ne 0 ]; then
@@ -119,5 +134,5 @@ for i in "${!pids[@]}"; do
   fi
 done
 stop_recorder || status=1
-grep -h "done:" "$out/sim.log" | sed 's/^.*\[sim\]: /sim: /'
+grep -h "\[sim\]: done:" "$simlog" | sed 's/^.*\[sim\]: /sim: /'
 exit "$status"

@@ -64,8 +64,8 @@ def params_args(path, **params):
 
 
 def make_odometry(robot, ns, pose, v, omega):
-    """An Odometry message object as the sim sends it (the nodes use odom_cdr; tests publish
-    these, and test_odom_cdr checks the codec against them)."""
+    """An Odometry message object as the sim sends it (the nodes use cdr; tests publish
+    these, and test_cdr checks the codec against them)."""
     msg = Odometry()
     set_stamp(msg.header.stamp, ns)
     msg.header.frame_id = 'world'

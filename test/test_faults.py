@@ -24,7 +24,7 @@ from formation_ros.graph import Graph
 from formation_ros.nodes import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import make_mode, parse_event, set_stamp
+from formation_ros.nodes.wire import Heard, make_supervision, parse_event, set_stamp
 from formation_ros.runner import run_scenario
 
 from conftest import config_path
@@ -53,8 +53,6 @@ def test_sim_rejects_a_nan_twist_and_holds_the_last_good_command(capfd):
         g.kill(fol)                                  # we command follower1 ourselves
         fake = g.start(rclpy.create_node('fake', context=g.ctx))
         pub = fake.create_publisher(TwistStamped, '/follower1/cmd_vel', qos.STREAM)
-        fake.create_subscription(Odometry, '/follower1/neighbor_odom', lambda m: None,
-                                 qos.STREAM)
         fake.create_subscription(DiagnosticArray, '/follower1/supervision', lambda m: None,
                                  qos.STREAM)
         sim.cfg['expected_subscribers'] = 1
@@ -78,7 +76,6 @@ def follower2():
         node = rt.add(FollowerNode(context=rt.ctx, namespace='follower2'))
         fake = rt.add(rclpy.create_node('fake', context=rt.ctx))
         pubs = {'odom': fake.create_publisher(Odometry, '/follower2/odom', qos.STREAM),
-                'relay': fake.create_publisher(Odometry, '/follower2/neighbor_odom', qos.STREAM),
                 'sup': fake.create_publisher(DiagnosticArray, '/follower2/supervision',
                                              qos.STREAM)}
         cmds, events = [], []
@@ -93,40 +90,64 @@ def follower2():
         rt.close()
 
 
+def heard(name, ns, pose, v=5.0):
+    """A robot's state as the supervisor relays it."""
+    return Heard(name, ns, pose[0], pose[1], pose[2], v, 0.0)
+
+
 def step(pubs, ns, relays, asg=None, me=(10.0, 2.0, 2.4)):
-    for name, msg in relays:
-        pubs['relay'].publish(msg)
-    pubs['sup'].publish(make_mode(ns, 'follower2', asg,
-                                  [(name, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
-                                   for name, msg in relays]))
+    pubs['sup'].publish(make_supervision(ns, 'follower2', asg, relays))
     pubs['odom'].publish(make_odometry('follower2', ns, me, 1.0, 0.0))
 
 
 @pytest.mark.parametrize('field,corrupt', [
-    ('position.x', lambda m: setattr(m.pose.pose.position, 'x', math.nan)),
-    ('not a unit quaternion', lambda m: setattr(m.pose.pose.orientation, 'w', 3.0)),
-    ('linear.x', lambda m: setattr(m.twist.twist.linear, 'x', math.inf)),
-    ('in the future', lambda m: setattr(m.header.stamp, 'sec', int(time.time()) + 1000)),
+    ('x', lambda h: h._replace(x=math.nan)),
+    ('theta', lambda h: h._replace(theta=-math.inf)),
+    ('v', lambda h: h._replace(v=math.inf)),
+    ('in the future', lambda h: h._replace(ns=(int(time.time()) + 1000) * 10**9)),
 ])
-def test_follower_rejects_bad_odometry_and_holds_the_last_good(follower2, field, corrupt, capfd):
+def test_follower_rejects_a_bad_relayed_state_and_holds_the_last_good(follower2, field,
+                                                                      corrupt, capfd):
     rt, node, pubs, cmds, _ = follower2
-    ref = make_odometry('reference', 1000, (0.0, 0.4, UP), 5.0, 0.0)
-    step(pubs, 1000, [('reference', ref)])
+    step(pubs, 1000, [heard('reference', 1000, (0.0, 0.4, UP))])
     assert rt.spin_until(lambda: len(cmds) == 1)
-    bad = make_odometry('reference', 2000, (0.0, 9.0, UP), 5.0, 0.0)
-    corrupt(bad)
-    pubs['relay'].publish(bad)
-    pubs['sup'].publish(make_mode(2000, 'follower2', None, [('reference', 2000)]))
-    pubs['odom'].publish(make_odometry('follower2', 2000, (10.0, 2.0, 2.4), 1.0, 0.0))
-    if field == 'in the future':           # its stamp is off, so the step it names differs
-        pubs['relay'].publish(make_odometry('reference', 2000, (0.0, 0.4, UP), 5.0, 0.0))
+    step(pubs, 2000, [corrupt(heard('reference', 2000, (0.0, 9.0, UP)))])
     assert rt.spin_until(lambda: len(cmds) == 2)
     assert node.rejects.total == 1
     # the held reference (from 1000 ns) drives the command: same as the first
     assert (cmds[1].twist.linear.x, cmds[1].twist.angular.z) == \
         (cmds[0].twist.linear.x, cmds[0].twist.angular.z)
     err = capfd.readouterr().err
-    assert '/follower2/neighbor_odom (reference): message rejected' in err and field in err
+    assert '/follower2/supervision (reference): message rejected' in err and field in err
+
+
+@pytest.mark.parametrize('field,corrupt', [
+    ('position.x', lambda m: setattr(m.pose.pose.position, 'x', math.nan)),
+    ('not a unit quaternion', lambda m: setattr(m.pose.pose.orientation, 'w', 3.0)),
+    ('linear.x', lambda m: setattr(m.twist.twist.linear, 'x', math.inf)),
+])
+def test_follower_rejects_its_own_bad_odometry(follower2, field, corrupt, capfd):
+    rt, node, pubs, cmds, _ = follower2
+    pubs['sup'].publish(make_supervision(1000, 'follower2', None,
+                                         [heard('reference', 1000, (0.0, 0.4, UP))]))
+    bad = make_odometry('follower2', 1000, (10.0, 2.0, 2.4), 1.0, 0.0)
+    corrupt(bad)
+    pubs['odom'].publish(bad)
+    rt.spin_for(0.3)
+    assert cmds == [] and node.rejects.total == 1         # no step from a bad own pose
+    pubs['odom'].publish(make_odometry('follower2', 1000, (10.0, 2.0, 2.4), 1.0, 0.0))
+    assert rt.spin_until(lambda: len(cmds) == 1)
+    err = capfd.readouterr().err
+    assert '/follower2/odom: message rejected' in err and field in err
+
+
+def test_follower_rejects_a_truncated_supervision(follower2, capfd):
+    rt, node, pubs, cmds, _ = follower2
+    data = make_supervision(1000, 'follower2', None, [heard('reference', 1000, (0, 0.4, UP))])
+    pubs['sup'].publish(data[:-7])
+    rt.spin_for(0.3)
+    assert node.rejects.total == 1
+    assert '/follower2/supervision: message rejected' in capfd.readouterr().err
 
 
 def test_supervisor_rejects_bad_odometry_and_keeps_the_last_good():
@@ -138,7 +159,6 @@ def test_supervisor_rejects_bad_odometry_and_keeps_the_last_good():
                 for r in ('reference', 'follower1', 'follower2')}
         got = []
         for f in ('follower1', 'follower2'):
-            fake.create_subscription(Odometry, f'/{f}/neighbor_odom', lambda m: None, qos.STREAM)
             fake.create_subscription(DiagnosticArray, f'/{f}/supervision', got.append,
                                      qos.STREAM)
         assert rt.spin_until(lambda: all(p.get_subscription_count() for p in pubs.values()))
@@ -151,7 +171,7 @@ def test_supervisor_rejects_bad_odometry_and_keeps_the_last_good():
                 pubs[r].publish(m)
         assert rt.spin_until(lambda: len(got) == 4)          # both steps went through
         assert sup.rejects.counts == {'/follower1/odom': 1}
-        assert sup.good['follower1'][1].ns == 1000
+        assert sup.good['follower1'].ns == 1000
     finally:
         rt.close()
 
@@ -160,7 +180,7 @@ def test_supervisor_rejects_bad_odometry_and_keeps_the_last_good():
 
 def test_follower_with_stale_reference_data_stops_and_resumes(follower2):
     rt, node, pubs, cmds, events = follower2
-    step(pubs, 1000, [('reference', make_odometry('reference', 1000, (0, 0.4, UP), 5.0, 0.0))])
+    step(pubs, 1000, [heard('reference', 1000, (0, 0.4, UP))])
     assert rt.spin_until(lambda: len(cmds) == 1)
     assert cmds[0].twist.linear.x != 0.0
     # 1 s later nothing was relayed: the held data is older than input_timeout (0.5 s)
@@ -168,8 +188,7 @@ def test_follower_with_stale_reference_data_stops_and_resumes(follower2):
     assert rt.spin_until(lambda: len(cmds) == 2)
     assert (cmds[1].twist.linear.x, cmds[1].twist.angular.z) == (0.0, 0.0)
     assert rt.spin_until(lambda: [e.kind for e in events] == ['input_lost'])
-    step(pubs, 11 * 10**8, [('reference', make_odometry('reference', 11 * 10**8, (0, 5.0, UP),
-                                                        5.0, 0.0))])
+    step(pubs, 11 * 10**8, [heard('reference', 11 * 10**8, (0, 5.0, UP))])
     assert rt.spin_until(lambda: len(cmds) == 3)
     assert cmds[2].twist.linear.x != 0.0
     assert rt.spin_until(lambda: [e.kind for e in events] == ['input_lost', 'resumed'])
@@ -181,8 +200,7 @@ def test_follower_on_the_singular_line_stays_bounded_and_says_so(follower2):
     me = (12.0 - 2.25 * math.cos(th), -12.0 - 2.25 * math.sin(th), th)
     asg = LLAssignment('follower2', ('reference', 'follower1'), (19.0, 7.5), 1e-6, 'outside',
                        'fixed', (1.0, 1.0), True, 0.0, 0.0)
-    step(pubs, 1000, [('reference', make_odometry('reference', 1000, (0, 0, UP), 5.0, 0.0)),
-                      ('follower1', make_odometry('follower1', 1000, (6, -6, UP), 5.0, 0.0))],
+    step(pubs, 1000, [heard('reference', 1000, (0, 0, UP)), heard('follower1', 1000, (6, -6, UP))],
          asg, me)
     assert rt.spin_until(lambda: len(cmds) == 1)
     v, w = cmds[0].twist.linear.x, cmds[0].twist.angular.z
@@ -281,23 +299,26 @@ def run_script(args, env_extra=None, **kw):
                             **kw)
 
 
-def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path):
+@pytest.mark.parametrize('layout,victim', [('nodes', 'sim'), ('robots', 'world')])
+def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path, layout, victim):
     out = tmp_path / 'run'
-    proc = run_script(['paper_outside', '--duration', '60', '--out', str(out)])
+    proc = run_script(['paper_outside', '--duration', '60', '--out', str(out),
+                       '--layout', layout])
+    log = out / f'{victim}.log'
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and 'graph matched' not in \
-                (out / 'sim.log').read_text() if (out / 'sim.log').exists() else True:
+        while 'graph matched' not in (log.read_text() if log.exists() else ''):
+            assert time.monotonic() < deadline and proc.poll() is None, 'the run did not start'
             time.sleep(0.2)
         time.sleep(1.0)
         pids = dict(line.split() for line in (out / 'pids').read_text().splitlines())
-        os.kill(int(pids['sim']), signal.SIGKILL)
+        os.kill(int(pids[victim]), signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode != 0                               # the run failed, and says so
-    assert 'sim exited' in stderr
+    assert f'{victim} exited with' in stderr
     assert 'bag finalized' in (out / 'recorder.log').read_text()
     bag = out / 'bag'
     assert (bag / 'metadata.yaml').exists()
@@ -307,7 +328,8 @@ def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path):
     for r in ('reference', 'follower1', 'follower2'):
         # no command after the last step but the zero Twist each sends when it stops
         assert counts[f'/{r}/cmd_vel'] <= steps + 1
-    for name in ('supervisor', 'reference', 'follower1', 'follower2'):
+    others = ['reference', 'follower1', 'follower2'] + (['supervisor'] if layout == 'nodes' else [])
+    for name in others:
         assert 'Traceback' not in (out / f'{name}.log').read_text()
 
 
@@ -382,7 +404,8 @@ def test_nodes_refuse_a_bad_parameter_file_naming_the_parameter(tmp_path, change
     bad = tmp_path / 'bad.yaml'
     bad.write_text(yaml.safe_dump(doc))
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()))
-    for module in ('formation_ros.nodes.sim', 'formation_ros.nodes.supervisor'):
+    for module in ('formation_ros.nodes.sim', 'formation_ros.nodes.supervisor',
+                   'formation_ros.nodes.world'):
         proc = subprocess.run([sys.executable, '-m', module, '--ros-args', '--params-file',
                                str(bad)], cwd=ROOT, env=env, capture_output=True, text=True,
                               timeout=60)

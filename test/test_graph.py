@@ -38,21 +38,28 @@ def test_lockstep_graph_in_one_process_equals_the_offline_runner():
                                          abs=1e-9)
 
 
-def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path):
+@pytest.mark.parametrize('layout,processes', [
+    ('robots', ('world', 'reference', 'follower1', 'follower2')),
+    ('nodes', ('sim', 'supervisor', 'reference', 'follower1', 'follower2'))])
+def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path, layout, processes):
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     out = tmp_path / 'run'
     proc = subprocess.run(
         ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), 'paper_outside',
-         '--dt', '0.002', '--duration', '1.0', '--out', str(out)],
+         '--dt', '0.002', '--duration', '1.0', '--out', str(out), '--layout', layout],
         capture_output=True, text=True, timeout=180, env=env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     rows = re.findall(r'^\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\w+)$', proc.stdout,
                       re.M)
     assert rows and rows[0][1] == '0.3920' and rows[0][4] == 'outside'
-    for name in ('sim', 'supervisor', 'reference', 'follower1', 'follower2'):
+    pids = dict(line.split() for line in (out / 'pids').read_text().splitlines())
+    assert set(pids) == set(processes) | {'recorder'}        # one process each
+    assert len(set(pids.values())) == len(pids)
+    for name in pids:
         assert (out / f'{name}.log').exists()
-    assert 'done: 500 steps' in (out / 'sim.log').read_text()
+    assert 'done: 500 steps' in (out / f'{processes[0]}.log').read_text()
+    assert 'sim: done: 500 steps' in proc.stdout
     assert 'Traceback' not in proc.stderr
 
 

@@ -15,8 +15,8 @@ from formation_ros.core.switching import LLAssignment, SwitchingLogic
 from formation_ros.nodes import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import (make_mode, parse_event,
-                                      parse_links, parse_mode, stamp_to_ns)
+from formation_ros.nodes.wire import (heard_from, make_mode, make_supervision, odom_fields,
+                                      parse_event, parse_links, parse_mode, stamp_to_ns)
 
 from conftest import config_path
 from ros_helpers import RosTest, make_odometry, params_args
@@ -30,6 +30,15 @@ def odom(name, ns, pose, v=0.0, w=0.0):
     return make_odometry(name, ns, pose, v, w)
 
 
+def heard(name, ns, pose, v=0.0, w=0.0):
+    """A robot's state as the supervisor relays it from its odometry."""
+    return heard_from(odom_fields(odom(name, ns, pose, v, w)))
+
+
+def heard_in(msg):
+    return [(h.robot, h.ns) for h in parse_mode(msg)[2]]
+
+
 @pytest.fixture
 def follower_graph():
     rt = RosTest(params_args(PATH, max_stamp_age=0.0))
@@ -38,7 +47,6 @@ def follower_graph():
         fake = rt.add(rclpy.create_node('fake', context=rt.ctx))
         pubs = {
             'odom': fake.create_publisher(Odometry, '/follower2/odom', qos.STREAM),
-            'relay': fake.create_publisher(Odometry, '/follower2/neighbor_odom', qos.STREAM),
             'sup': fake.create_publisher(DiagnosticArray, '/follower2/supervision', qos.STREAM),
         }
         cmds = []
@@ -55,8 +63,8 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
     ctrl = FollowerController(SC, 'follower2')
     me, ref, f1 = (10.0, 2.0, 3 * math.pi / 4), (0.0, 0.4, UP), (6.0, -5.6, UP)
     # step 1: VR (the reference relayed)
-    pubs['relay'].publish(odom('reference', 1000, ref, 5.0))
-    pubs['sup'].publish(make_mode(1000, 'follower2', None, [('reference', 1000)]))
+    pubs['sup'].publish(make_supervision(1000, 'follower2', None, [heard('reference', 1000, ref,
+                                                                         5.0)]))
     pubs['odom'].publish(odom('follower2', 1000, me, 1.0))
     assert rt.spin_until(lambda: len(cmds) == 1)
     # what the node reads: headings through the quaternion of nav_msgs/Odometry
@@ -67,13 +75,12 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
     # step 2: l-l with the reference and follower 1 as leaders
     asg = LLAssignment('follower2', ('reference', 'follower1'), (18.1325, 10.0), 2e-6,
                        'outside', 'fixed', (1.0, 2.0), True, 1.0, 2.0)
-    pubs['sup'].publish(make_mode(2000, 'follower2', asg, [('reference', 2000),
-                                                           ('follower1', 2000)]))
-    pubs['odom'].publish(odom('follower2', 2000, me, 1.0))
+    pubs['sup'].publish(make_supervision(2000, 'follower2', asg,
+                                         [heard('reference', 2000, ref, 5.0),
+                                          heard('follower1', 2000, f1, 5.0)]))
     rt.spin_for(0.2)
-    assert len(cmds) == 1                      # waits for the relays it was promised
-    pubs['relay'].publish(odom('reference', 2000, ref, 5.0))
-    pubs['relay'].publish(odom('follower1', 2000, f1, 5.0))
+    assert len(cmds) == 1                      # waits for its own odometry of the step
+    pubs['odom'].publish(odom('follower2', 2000, me, 1.0))
     assert rt.spin_until(lambda: len(cmds) == 2)
     _, asg_back, _ = parse_mode(make_mode(2000, 'follower2', asg))
     want = ctrl.command(me_w, (ref_w, 5.0), asg_back, {'reference': (ref_w, 5.0),
@@ -84,7 +91,8 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
 
 def test_follower_without_its_reference_stops(follower_graph):
     rt, pubs, cmds = follower_graph
-    pubs['sup'].publish(make_mode(5000, 'follower2', None, []))   # link down: nothing relayed
+    # link down: nothing relayed
+    pubs['sup'].publish(make_supervision(5000, 'follower2', None, [], ['reference']))
     # (this fixture's stamps are small numbers: the stamp checks are off, see params_args)
     pubs['odom'].publish(odom('follower2', 5000, (10.0, 2.0, 0.0), 1.0))
     assert rt.spin_until(lambda: len(cmds) == 1)
@@ -98,11 +106,8 @@ class FakeGraph:
         self.node = n = rt.add(rclpy.create_node('fake_graph', context=rt.ctx))
         self.odom = {r: n.create_publisher(Odometry, f'/{r}/odom', qos.STREAM)
                      for r in ('reference', 'follower1', 'follower2')}
-        self.relays = {f: [] for f in ('follower1', 'follower2')}
         self.sup = {f: [] for f in ('follower1', 'follower2')}
-        for f in self.relays:
-            n.create_subscription(Odometry, f'/{f}/neighbor_odom', self.relays[f].append,
-                                  qos.STREAM)
+        for f in self.sup:
             n.create_subscription(DiagnosticArray, f'/{f}/supervision', self.sup[f].append,
                                   qos.STREAM)
         self.events, self.links = [], []
@@ -134,8 +139,8 @@ FORMATION = {'reference': (0.0, 0.0, UP), 'follower1': (6.0, -6.0, UP),
 
 
 def relayed(fake, follower, ns):
-    return sorted(m.child_frame_id.split('/')[0] for m in fake.relays[follower]
-                  if stamp_to_ns(m.header.stamp) == ns)
+    return sorted(name for m in fake.sup[follower] if stamp_to_ns(m.header.stamp) == ns
+                  for name, _ in heard_in(m))
 
 
 def test_supervisor_drops_a_relay_out_of_range_and_restores_it(supervisor_graph):
@@ -143,12 +148,14 @@ def test_supervisor_drops_a_relay_out_of_range_and_restores_it(supervisor_graph)
     fake.step(0, FORMATION)
     assert rt.spin_until(lambda: fake.sup['follower2'])
     assert relayed(fake, 'follower2', 0) == ['reference']
-    assert parse_mode(fake.sup['follower2'][0])[2] == [('reference', 0)]
+    assert heard_in(fake.sup['follower2'][0]) == [('reference', 0)]
     far = dict(FORMATION, follower2=(-30.0, -6.0, UP))             # 30.6 > R_bar = 25
     fake.step(1000, far)
     assert rt.spin_until(lambda: len(fake.sup['follower2']) == 2)
     assert relayed(fake, 'follower2', 1000) == []
-    assert parse_mode(fake.sup['follower2'][1])[2] == []
+    assert heard_in(fake.sup['follower2'][1]) == []
+    values = {kv.key: kv.value for kv in fake.sup['follower2'][1].status[0].values}
+    assert values['dropped'] == 'reference'
     assert rt.spin_until(lambda: fake.links and
                          not parse_links(fake.links[-1])['reference-follower2'])
     fake.step(2000, FORMATION)
@@ -174,5 +181,9 @@ def test_switch_event_at_the_step_the_core_predicts(supervisor_graph):
     assert got.t == pytest.approx(2e-3, abs=1e-12) and got.robot == 'follower2'
     ns, asg, rel = parse_mode(fake.sup['follower2'][2])
     assert asg.leaders == ('reference', 'follower1')
-    assert rel == [('reference', 2_000_000), ('follower1', 2_000_000)]
+    assert [(h.robot, h.ns) for h in rel] == [('reference', 2_000_000), ('follower1', 2_000_000)]
+    # the states relayed are the odometry's, heading read from its quaternion
+    h = rel[1]
+    assert (h.robot, h.x, h.y, h.theta, h.v, h.omega) == \
+        ('follower1', 6.0, -6.0, wire_heading(UP), 5.0, 0.0)
     assert relayed(fake, 'follower2', 2_000_000) == ['follower1', 'reference']

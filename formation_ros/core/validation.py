@@ -26,6 +26,15 @@ def bad_pose_field(x, y, qx, qy, qz, qw, tolerance=QUATERNION_TOLERANCE):
     return None
 
 
+def bad_state_field(x, y, theta, v, omega):
+    """The first of 'x', 'y', 'theta', 'v', 'omega' that is not finite (a robot's state as a
+    follower hears it)."""
+    for name, val in (('x', x), ('y', y), ('theta', theta), ('v', v), ('omega', omega)):
+        if not math.isfinite(val):
+            return name
+    return None
+
+
 def bad_stamp(stamp_ns, now_ns, max_age, max_lead):
     """'header.stamp' if older than max_age or ahead of now by more than max_lead [s];
     a limit <= 0 disables its check."""

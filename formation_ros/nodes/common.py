@@ -30,34 +30,39 @@ def make_executor(context=None, default='single'):
 
 
 def run_node(factory, args=None, name='node'):
-    """Create the node with ``factory()``, spin it until it is ``finished`` or shut down.
+    """Create the node(s) with ``factory()`` (a node or a list of nodes sharing this process
+    and one executor), spin until every one is ``finished`` (a node without the attribute
+    never is) or the process is shut down.
 
-    Returns the process exit code: 0, or 2 for a bad parameter (the message names it).
+    Returns the process exit code: 0, the nodes' largest ``exit_code``, or 2 for a bad
+    parameter (the message names it).
     """
     rclpy.init(args=args)
-    node = None
+    nodes = []
     code = 0
     try:
-        node = factory()
-        # one node per process: the EventsExecutor (2-3x the steps/s of the
-        # SingleThreadedExecutor here, scripts/bench); FORMATION_EXECUTOR=single to compare
+        made = factory()
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+        # the EventsExecutor (2-3x the steps/s of the SingleThreadedExecutor here,
+        # scripts/bench); FORMATION_EXECUTOR=single to compare
         executor = make_executor(default='events')
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'finished', False):
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and not all(getattr(n, 'finished', False) for n in nodes):
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:
                 if rclpy.ok():
                     raise
                 break       # a callback raced the SIGINT/SIGTERM shutdown: we are stopping
-        code = getattr(node, 'exit_code', 0)
+        code = max(getattr(n, 'exit_code', 0) for n in nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ScenarioError as exc:
         print(f'{name}: bad parameter: {exc}', file=sys.stderr)
         code = 2
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             try:
                 node.on_shutdown()
             except Exception as exc:     # shutting down: report, never mask the exit
@@ -65,4 +70,3 @@ def run_node(factory, args=None, name='node'):
             node.destroy_node()
         rclpy.try_shutdown()
     return code
-

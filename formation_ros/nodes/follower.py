@@ -1,18 +1,19 @@
 """A follower robot: VR tracking or l-l control as the supervisor's mode says, computed by the
-core's FollowerController from what reaches it: its own odometry and the odometry the
-supervisor relays (the reference and its l-l leaders, while within range).
+core's FollowerController from what reaches it: its own odometry and its supervision (its
+mode, and the states of the reference and its l-l leaders the supervisor relays while they
+are within range). In lockstep a step is computed once both have arrived for its stamp.
 
-Faults: a message with a NaN, an infinity, a non-unit quaternion or a stamp far off is
-rejected and counted (throttled warning naming topic and field). The last good state of the
-reference and the leaders is held for input_timeout (core.InputHold); older counts as
-missing and the robot stops (zero command) until fresh data returns. In realtime a watchdog
+Faults: odometry with a NaN, an infinity, a non-unit quaternion or a stamp far off, and a
+relayed state with a value that is not finite or a stamp far off, are rejected and counted
+(throttled warning naming topic, robot and field). The last good state of the reference and
+the leaders is held for input_timeout (core.InputHold); older counts as missing and the
+robot stops (zero command) until fresh data returns. In realtime a watchdog
 stops the robot when no supervision arrived for input_timeout (the supervisor is gone).
 Episodes of singular geometry, saturation, actuator limits and lost input are published as
 events on ``events``.
 """
 
 from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import Odometry
 
 from ..core.follower import (ControllerMonitor, FollowerCommand, FollowerController,
                              InputHold)
@@ -21,8 +22,8 @@ from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node
 from .robot import RobotNode
-from .odom_cdr import decode
-from .wire import RejectCounter, make_event, odometry_problem, odometry_state, parse_mode
+from .wire import (RejectCounter, heard_problem, make_event, odometry_problem,
+                   odometry_state, parse_mode)
 
 OWN = node_params.FOLLOWER
 
@@ -41,16 +42,13 @@ class FollowerNode(RobotNode):
         self.ref = sc.reference.name
         self.rejects = RejectCounter(self)
         self.own = {}               # lockstep: stamp -> own state
-        self.supervision = {}       # lockstep: stamp -> (assignment, relayed)
-        self.relays = {}            # (robot, stamp) -> state, None if rejected
+        self.supervision = {}       # lockstep: stamp -> assignment (None: VR)
         self.latest_own = None
         self.last_supervision = None
         self.done = None            # (ns, (v, w)) of the last step computed
         self.event_pub = self.create_publisher(DiagnosticArray, 'events', qos.EVENTS)
-        self.create_subscription(Odometry, 'neighbor_odom',
-                                 lambda data: self.on_neighbor(decode(data)), qos.STREAM,
+        self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision, qos.STREAM,
                                  raw=True)
-        self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision, qos.STREAM)
         if not self.lockstep:
             self.create_timer(period, self.on_watchdog)
 
@@ -73,27 +71,28 @@ class FollowerNode(RobotNode):
             self.own[ns] = odometry_state(msg)
             self.try_step(ns)
 
-    def on_neighbor(self, msg):
-        ns = msg.ns
-        name = msg.robot
-        ok = self.valid(msg, f'/{self.robot}/neighbor_odom ({name})')
-        state = odometry_state(msg) if ok else None
-        if ok:
-            self.hold.put(name, ns_to_time(ns), state)
-        if self.lockstep:
-            self.relays[(name, ns)] = state
-            for key in [k for k in self.supervision]:
-                self.try_step(key)
-
-    def on_supervision(self, msg):
-        ns, asg, relayed = parse_mode(msg)
-        self.last_supervision = self.now_ns()
+    def on_supervision(self, data):
+        """The step's mode and the states relayed with it (raw CDR DiagnosticArray)."""
+        topic = f'/{self.robot}/supervision'
+        try:
+            ns, asg, heard = parse_mode(data)
+        except (ValueError, KeyError, IndexError) as exc:
+            self.rejects.reject(topic, f'the message ({exc})')
+            return
+        now = self.now_ns()
+        self.last_supervision = now
+        for h in heard:
+            field = heard_problem(h, now, self.cfg['max_stamp_age'], self.cfg['max_stamp_lead'])
+            if field is None:
+                self.hold.put(h.robot, ns_to_time(h.ns), ((h.x, h.y, h.theta), h.v))
+            else:
+                self.rejects.reject(f'{topic} ({h.robot})', field)
         if not self.lockstep:
             if self.latest_own is not None:
-                # realtime: act on each supervision with the newest data that was relayed
-                self.compute(self.now_ns(), self.latest_own[1][0], asg)
+                # realtime: act on each supervision with the states it brought
+                self.compute(now, self.latest_own[1][0], asg)
             return
-        self.supervision[ns] = (asg, relayed or [])
+        self.supervision[ns] = asg
         self.try_step(ns)
 
     def on_watchdog(self):
@@ -135,15 +134,11 @@ class FollowerNode(RobotNode):
             return
         if ns not in self.own or ns not in self.supervision:
             return
-        asg, relayed = self.supervision[ns]
-        if any(key not in self.relays for key in relayed):
-            return
+        asg = self.supervision[ns]
         own_pose, _ = self.own[ns]
         for buf in (self.own, self.supervision):
             for old in [k for k in buf if k <= ns]:
                 del buf[old]
-        for key in [k for k in self.relays if k[1] <= ns]:
-            del self.relays[key]
         out = self.compute(ns, own_pose, asg)
         self.done = (ns, (out.v, out.omega))
 

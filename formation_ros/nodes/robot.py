@@ -7,7 +7,7 @@ from rclpy.node import Node
 from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .params import declare_own, declare_scenario
-from .odom_cdr import TwistStampedWriter, decode
+from .cdr import TwistStampedWriter, decode
 
 ROBOT_OWN = node_params.ROBOT
 
@@ -30,12 +30,12 @@ class RobotNode(Node):
         self.cmd_writer = TwistStampedWriter(self.robot)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
                                              'cmd_vel', qos.STREAM)
-        # raw: odometry is read straight from its CDR bytes (odom_cdr), no message objects
+        # raw: odometry is read straight from its CDR bytes (cdr), no message objects
         self.odom_sub = self.create_subscription(
             Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM, raw=True)
 
     def publish_cmd(self, ns, v, omega):
-        if self.stamped:        # as CDR bytes from a template (odom_cdr), no message object
+        if self.stamped:        # as CDR bytes from a template (cdr), no message object
             self.cmd_pub.publish(self.cmd_writer.encode(ns, v, omega))
             return
         msg = Twist()

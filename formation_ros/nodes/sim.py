@@ -24,7 +24,7 @@ from ..core.timebase import step_nanoseconds
 from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
-from .odom_cdr import OdometryWriter, decode_twist, decode_twist_stamped
+from .cdr import OdometryWriter, decode_twist, decode_twist_stamped
 from .wire import set_stamp
 
 OWN = node_params.SIM

@@ -2,12 +2,14 @@
 
 It reads every robot's odometry and, once a step's odometry of all robots is in:
   1. runs the core's SwitchingLogic (collision check of every pair, lower priority yields);
-  2. relays to each follower, on ``<follower>/neighbor_odom``, the odometry it needs (the
-     reference; in l-l its two leaders) only while that robot is within R_bar of it, and
-     publishes the links that are up on /supervisor/links;
-  3. sends each follower its step's supervision (mode, l-l assignment, what was relayed),
-     publishes every switch on /supervisor/events and each robot's mode on ``<robot>/mode``
+  2. sends each follower, on ``<follower>/supervision``, one message for the step: its mode
+     (with the l-l assignment) and the states of the robots it needs (the reference; in l-l
+     its two leaders), each only while that robot is within R_bar of it (a relay; the
+     others are listed as dropped); publishes the links that are up on /supervisor/links;
+  3. publishes every switch on /supervisor/events and each robot's mode on ``<robot>/mode``
      (both latched).
+One message per follower and step, not a relay per robot heard: a publish across processes
+costs more than anything else the supervisor does in a step (docs/performance.md).
 """
 
 import collections
@@ -26,11 +28,11 @@ from ..core.timebase import ns_to_time
 from . import node_params, qos
 from .common import run_node, wall_clock
 from .markers import distances_message, safety_markers
-from .odom_cdr import decode
+from .cdr import decode
 from .params import declare_own, declare_scenario
 from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
-from .wire import (RejectCounter, make_event, make_links, make_mode, odometry_problem,
-                   odometry_state)
+from .wire import (RejectCounter, heard_from, make_event, make_links, make_mode,
+                   make_supervision, odometry_problem)
 
 
 OWN = node_params.SUPERVISOR
@@ -52,8 +54,6 @@ class SupervisorNode(Node):
         self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
         self.links = None
-        self.relay_pub = {n: self.create_publisher(Odometry, f'/{n}/neighbor_odom', qos.STREAM)
-                          for n in self.followers}
         self.supervision_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/supervision',
                                                          qos.STREAM) for n in self.followers}
         self.mode_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/mode', qos.LATCHED)
@@ -84,8 +84,7 @@ class SupervisorNode(Node):
 
     def check_ready(self):
         for n in self.followers:
-            if self.relay_pub[n].get_subscription_count() < 1 or \
-                    self.supervision_pub[n].get_subscription_count() < 1:
+            if self.supervision_pub[n].get_subscription_count() < 1:
                 return
         self.ready_timer.cancel()
         lockstep = self.sc.mode == 'lockstep'
@@ -96,22 +95,21 @@ class SupervisorNode(Node):
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
 
-    def checked(self, data):
-        """(bytes, OdomData) of a raw Odometry message if usable, else the robot's last good
-        one (None if it has none)."""
-        d = decode(data)
+    def checked(self, d):
+        """The OdomData of a raw Odometry message if usable, else the robot's last good one
+        (None if it has none)."""
         field = odometry_problem(d, self.get_clock().now().nanoseconds,
                                  self.cfg['max_stamp_age'], self.cfg['max_stamp_lead'])
         if field is None:
-            self.good[d.robot] = (data, d)
-            return self.good[d.robot]
+            self.good[d.robot] = d
+            return d
         self.rejects.reject(f'/{d.robot}/odom', field)
         return self.good.get(d.robot)
 
     def on_odom_realtime(self, data):
-        good = self.checked(data)
+        good = self.checked(decode(data))
         if good is not None:
-            self.latest[good[1].robot] = good
+            self.latest[good.robot] = good
 
     def on_timer(self):
         """Realtime: a step at every period with the newest odometry of every robot."""
@@ -121,11 +119,12 @@ class SupervisorNode(Node):
     def on_odom(self, data):
         """Lockstep: a step once the odometry of every robot for one stamp is in; a rejected
         message stands in with the robot's last good odometry."""
-        good = self.checked(data)
+        d = decode(data)
+        good = self.checked(d)
         if good is None:
             return
         # the step is the one the message names, even when its last good stand-in is older
-        ns, name = decode(data).ns, good[1].robot
+        ns, name = d.ns, good.robot
         msg = good
         if self.last is not None and ns == self.last[0]:
             self.inbox.setdefault(ns, {})[name] = msg
@@ -145,8 +144,8 @@ class SupervisorNode(Node):
     def step(self, ns, msgs):
         sc = self.sc
         t = ns_to_time(ns)
-        state = {n: odometry_state(m[1]) for n, m in msgs.items()}
-        poses = {n: s[0] for n, s in state.items()}
+        heard = {n: heard_from(d) for n, d in msgs.items()}
+        poses = {n: (h.x, h.y, h.theta) for n, h in heard.items()}
         before = dict(self.logic.modes)
         for ev in self.logic.update(t, poses):
             self.events.append(ev)
@@ -160,22 +159,20 @@ class SupervisorNode(Node):
         if self.links is None or any(links[k][0] != self.links[k][0] for k in links):
             self.links_pub.publish(make_links(ns, links))
         self.links = links
-        delayed = self.delayed(ns, msgs)
+        delayed = self.delayed(ns, heard)
         sent = []
         drop = self.cfg['relay_drop_rate']
         for n in self.followers:
             asg = self.logic.modes[n]
-            relayed, dropped = [], []
+            heard, dropped = [], []
             for other in heard_robots(self.ref, asg):
                 if dist[n, other] > sc.R_bar or delayed[other] is None or \
                         (drop > 0 and self.rng.random() < drop):
                     dropped.append(other)
-                    continue
-                data, d = delayed[other]
-                sent.append((self.relay_pub[n], data))           # the very bytes, relayed
-                relayed.append((other, d.ns))
+                else:
+                    heard.append(delayed[other])
             self.dropped_relays += len(dropped)
-            sent.append((self.supervision_pub[n], make_mode(ns, n, asg, relayed, dropped)))
+            sent.append((self.supervision_pub[n], make_supervision(ns, n, asg, heard, dropped)))
         for pub, out in sent:
             pub.publish(out)
         self.last = (ns, sent)
@@ -186,8 +183,8 @@ class SupervisorNode(Node):
             self.distance_pub.publish(distances_message(links))
 
     def delayed(self, ns, msgs):
-        """Each robot's odometry as relayed: the current one, or (relay_delay > 0) the newest
-        that is at least relay_delay old, None while there is none yet."""
+        """Each robot's state as relayed (Heard): the current one, or (relay_delay > 0) the
+        newest that is at least relay_delay old, None while there is none yet."""
         delay = int(self.cfg['relay_delay'] * 1e9)
         if delay <= 0:
             return msgs

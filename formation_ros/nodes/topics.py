@@ -29,7 +29,6 @@ def graph_topics(scenario, cmd_vel_stamped=True):
                 (f'/{n}/cmd_vel', TWIST_STAMPED if cmd_vel_stamped else TWIST, qos.STREAM),
                 (f'/{n}/mode', DIAGNOSTICS, qos.LATCHED)]
         if n != ref:
-            out += [(f'/{n}/neighbor_odom', ODOM, qos.STREAM),
-                    (f'/{n}/supervision', DIAGNOSTICS, qos.STREAM),
+            out += [(f'/{n}/supervision', DIAGNOSTICS, qos.STREAM),
                     (f'/{n}/events', DIAGNOSTICS, qos.EVENTS)]
     return out

@@ -6,15 +6,19 @@ the same double).
 Topic names (relative to a robot's namespace unless absolute) are in README, 'Topics'.
 """
 
+import math
+import typing
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.kinematics import quaternion_to_yaw
 from ..core.switching import Event, LLAssignment
 from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
-from ..core.validation import bad_pose_field, bad_stamp, bad_twist_field
-from .odom_cdr import OdomData
+from ..core.validation import bad_pose_field, bad_stamp, bad_state_field, bad_twist_field
+from .cdr import OdomData, Status, decode_diagnostic_array, encode_diagnostic_array
 
 WORLD_FRAME = 'world'
+OK, WARN = ord(DiagnosticStatus.OK), ord(DiagnosticStatus.WARN)
 
 
 # ------------------------------------------------------------------ time
@@ -31,7 +35,7 @@ def set_stamp(stamp, ns):
 # ------------------------------------------------------------------ odometry
 
 def odom_fields(msg):
-    """OdomData of an Odometry message object, or the OdomData itself (odom_cdr.decode)."""
+    """OdomData of an Odometry message object, or the OdomData itself (cdr.decode)."""
     if isinstance(msg, OdomData):
         return msg
     p = msg.pose.pose.position
@@ -48,58 +52,111 @@ def odometry_state(msg):
 
 # ------------------------------------------------------------------ supervision
 
-def _kv(key, value):
+def _text(value):
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
     if isinstance(value, float):
-        value = repr(value)
-    elif isinstance(value, bool):
-        value = 'true' if value else 'false'
-    return KeyValue(key=key, value=str(value))
+        return repr(value)
+    return str(value)
 
 
-def _values(status):
-    return {kv.key: kv.value for kv in status.values}
+def _pairs(**values):
+    return tuple((k, _text(v)) for k, v in values.items())
 
 
-def _array(ns, status):
+def _message(ns, statuses):
+    """A DiagnosticArray object of Status tuples."""
     msg = DiagnosticArray()
     set_stamp(msg.header.stamp, ns)
-    msg.status = [status]
+    msg.status = [DiagnosticStatus(level=bytes((st.level,)), name=st.name, message=st.message,
+                                   hardware_id=st.hardware_id,
+                                   values=[KeyValue(key=k, value=v) for k, v in st.values])
+                  for st in statuses]
     return msg
 
 
+def statuses(msg):
+    """(stamp ns, [Status]) of a DiagnosticArray: a message object or its CDR bytes."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        ns, _, sts = decode_diagnostic_array(msg)
+        return ns, sts
+    return stamp_to_ns(msg.header.stamp), [
+        Status(ord(st.level) if isinstance(st.level, bytes) else int(st.level), st.name,
+               st.message, st.hardware_id, tuple((kv.key, kv.value) for kv in st.values))
+        for st in msg.status]
+
+
 def _assignment_values(asg):
-    return [_kv('leader1', asg.leaders[0]), _kv('leader2', asg.leaders[1]),
-            _kv('l13d', float(asg.l_desired[0])), _kv('l23d', float(asg.l_desired[1])),
-            _kv('t_start', float(asg.t_start)), _kv('case', asg.case),
-            _kv('design', asg.design), _kv('target_x', float(asg.target[0])),
-            _kv('target_y', float(asg.target[1])), _kv('target_in_area', asg.target_in_area),
-            _kv('theta_a', float(asg.theta_a)), _kv('theta_b', float(asg.theta_b))]
+    return _pairs(leader1=asg.leaders[0], leader2=asg.leaders[1],
+                  l13d=float(asg.l_desired[0]), l23d=float(asg.l_desired[1]),
+                  t_start=float(asg.t_start), case=asg.case, design=asg.design,
+                  target_x=float(asg.target[0]), target_y=float(asg.target[1]),
+                  target_in_area=asg.target_in_area, theta_a=float(asg.theta_a),
+                  theta_b=float(asg.theta_b))
 
 
-def make_mode(ns, robot, assignment, relayed=None, dropped=()):
-    """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment). Supervision only:
-    ``relayed``, [(robot, stamp ns)] of the odometry relayed to it for this step, and
-    ``dropped``, the robots it needed whose relay was dropped (out of range or injected)."""
-    st = DiagnosticStatus(level=DiagnosticStatus.OK, name=robot,
-                          message='vr' if assignment is None else 'll')
-    if assignment is not None:
-        st.values = _assignment_values(assignment)
-    if relayed is not None:
-        st.values.append(_kv('relayed', ','.join(f'{n}@{s}' for n, s in relayed)))
-        st.values.append(_kv('dropped', ','.join(dropped)))
-    return _array(ns, st)
+class Heard(typing.NamedTuple):
+    """A robot's state as the supervisor lets a follower hear it (one status of the
+    follower's supervision): the odometry's stamp, pose with the heading read from its
+    quaternion, and twist."""
+
+    robot: str
+    ns: int
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+
+
+def heard_from(d):
+    """Heard of an OdomData (what the supervisor took from /<robot>/odom)."""
+    (x, y, theta), v = odometry_state(d)
+    return Heard(d.robot, d.ns, x, y, theta, v, d.omega)
+
+
+def _mode_status(robot, assignment, dropped=None):
+    values = () if assignment is None else _assignment_values(assignment)
+    if dropped is not None:
+        values += _pairs(dropped=','.join(dropped))
+    return Status(OK, robot, 'vr' if assignment is None else 'll', '', values)
+
+
+def make_mode(ns, robot, assignment):
+    """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment)."""
+    return _message(ns, [_mode_status(robot, assignment)])
+
+
+HEARD = 'heard'
+
+
+def make_supervision(ns, robot, assignment, heard, dropped=()):
+    """A follower's supervision for a step, as CDR bytes: the first status is its mode (as
+    make_mode, plus ``dropped``: the robots it needed and does not hear, out of range or an
+    injected loss); then one status (message 'heard') per robot it hears, ``heard`` [Heard]:
+    values stamp, x, y, theta, v, omega."""
+    sts = [_mode_status(robot, assignment, dropped)]
+    for h in heard:
+        sts.append(Status(OK, h.robot, HEARD, '', (
+            ('stamp', str(int(h.ns))), ('x', repr(float(h.x))), ('y', repr(float(h.y))),
+            ('theta', repr(float(h.theta))), ('v', repr(float(h.v))),
+            ('omega', repr(float(h.omega))))))
+    return encode_diagnostic_array(ns, sts)
+
+
+def _number(vals, key, kind=float):
+    try:
+        return kind(vals[key])
+    except (KeyError, ValueError):
+        return math.nan      # judged (and named) by heard_problem
 
 
 def parse_mode(msg):
-    """(stamp ns, LLAssignment or None, [(robot, stamp ns)] relayed or None)."""
-    st = msg.status[0]
-    vals = _values(st)
-    relayed = None
-    if 'relayed' in vals:
-        relayed = []
-        for item in filter(None, vals['relayed'].split(',')):
-            name, _, stamp = item.partition('@')
-            relayed.append((name, int(stamp)))
+    """(stamp ns, LLAssignment or None, [Heard]) of a mode or supervision message (an object
+    or CDR bytes); a mode message hears nobody."""
+    ns, sts = statuses(msg)
+    st = sts[0]
+    vals = dict(st.values)
     asg = None
     if st.message == 'll':
         asg = LLAssignment(
@@ -109,32 +166,46 @@ def parse_mode(msg):
             target=(float(vals['target_x']), float(vals['target_y'])),
             target_in_area=vals['target_in_area'] == 'true',
             theta_a=float(vals['theta_a']), theta_b=float(vals['theta_b']))
-    return stamp_to_ns(msg.header.stamp), asg, relayed
+    heard = []
+    for h in sts[1:]:
+        if h.message != HEARD:
+            continue
+        v = dict(h.values)
+        stamp = _number(v, 'stamp', int)
+        heard.append(Heard(h.name, stamp, *(_number(v, k) for k in
+                                            ('x', 'y', 'theta', 'v', 'omega'))))
+    return ns, asg, heard
+
+
+def heard_problem(h, now_ns, max_age, max_lead):
+    """The first unusable field of a Heard (as odometry_problem), or None."""
+    if not isinstance(h.ns, int):
+        return 'stamp'
+    return (bad_state_field(h.x, h.y, h.theta, h.v, h.omega)
+            or (bad_stamp(h.ns, now_ns, max_age, max_lead) if now_ns > 0 else None))
 
 
 def make_event(ns, event):
     """One switch or other mode change; the rows of Table 1 have message 'switch_to_ll'."""
-    level = DiagnosticStatus.WARN if event.kind == 'unresolved' else DiagnosticStatus.OK
-    st = DiagnosticStatus(level=level, name=event.robot, message=event.kind)
-    vals = [_kv('t', float(event.t)), _kv('other', event.other)]
+    level = WARN if event.kind == 'unresolved' else OK
+    vals = _pairs(t=float(event.t), other=event.other)
     if event.leaders:
-        vals += [_kv('leader1', event.leaders[0]), _kv('leader2', event.leaders[1]),
-                 _kv('l13d', float(event.l_desired[0])), _kv('l23d', float(event.l_desired[1])),
-                 _kv('case', event.case), _kv('design', event.design),
-                 _kv('target_x', float(event.target[0])), _kv('target_y', float(event.target[1])),
-                 _kv('target_in_area', event.target_in_area),
-                 _kv('theta_a', float(event.theta_a)), _kv('theta_b', float(event.theta_b))]
+        vals += _pairs(leader1=event.leaders[0], leader2=event.leaders[1],
+                       l13d=float(event.l_desired[0]), l23d=float(event.l_desired[1]),
+                       case=event.case, design=event.design,
+                       target_x=float(event.target[0]), target_y=float(event.target[1]),
+                       target_in_area=event.target_in_area,
+                       theta_a=float(event.theta_a), theta_b=float(event.theta_b))
     if event.l_final:
-        vals += [_kv('l13', float(event.l_final[0])), _kv('l23', float(event.l_final[1])),
-                 _kv('l_error', float(event.l_error))]
-    st.values = vals
-    return _array(ns, st)
+        vals += _pairs(l13=float(event.l_final[0]), l23=float(event.l_final[1]),
+                       l_error=float(event.l_error))
+    return _message(ns, [Status(level, event.robot, event.kind, '', vals)])
 
 
 def parse_event(msg):
-    """The core Event back from make_event's message."""
-    st = msg.status[0]
-    v = _values(st)
+    """The core Event back from make_event's message (an object or CDR bytes)."""
+    st = statuses(msg)[1][0]
+    v = dict(st.values)
     kw = {}
     if 'leader1' in v:
         kw = dict(leaders=(v['leader1'], v['leader2']),
@@ -150,17 +221,13 @@ def parse_event(msg):
 
 def make_links(ns, links):
     """Which links are up: one status per pair, OK when up, WARN when down, with distance."""
-    msg = DiagnosticArray()
-    set_stamp(msg.header.stamp, ns)
-    for (a, b), (up, dist) in links.items():
-        msg.status.append(DiagnosticStatus(
-            level=DiagnosticStatus.OK if up else DiagnosticStatus.WARN, name=f'{a}-{b}',
-            message='up' if up else 'down', values=[_kv('distance', float(dist))]))
-    return msg
+    return _message(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down', '',
+                                _pairs(distance=float(dist)))
+                         for (a, b), (up, dist) in links.items()])
 
 
 def parse_links(msg):
-    return {st.name: st.message == 'up' for st in msg.status}
+    return {st.name: st.message == 'up' for st in statuses(msg)[1]}
 
 
 def odometry_problem(msg, now_ns, max_age, max_lead):

@@ -68,10 +68,11 @@ def runner_rate(path, dt, wall=2.0):
 def inproc_rate(path, dt, steps, executor):
     over = [('dt', dt), ('duration', steps * dt)]
     with Graph(path, over, next_domain(), executor=executor) as g:
-        g.spin_until(lambda: g.sim.started, 120, 'start')
+        sim = g.sim
+        g.spin_until(lambda: sim.started, 120, 'start')
         t0 = time.perf_counter()
-        g.spin_until(lambda: g.sim.finished, 1200, 'end')
-        return g.sim.k / (time.perf_counter() - t0)
+        g.spin_until(lambda: sim.finished, 1200, 'end')
+        return sim.k / (time.perf_counter() - t0)
 
 
 def sim_log_rate(log):

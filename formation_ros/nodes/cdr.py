@@ -1,4 +1,5 @@
-"""nav_msgs/Odometry as CDR bytes, without building message objects.
+"""Standard messages as CDR bytes, without building message objects: nav_msgs/Odometry,
+geometry_msgs/TwistStamped and diagnostic_msgs/DiagnosticArray.
 
 A node of the graph takes and gives about ten Odometry messages per step; rclpy builds ~15
 nested Python objects for each one it takes (scripts/bench: a raw round trip is 2.5x faster).
@@ -6,8 +7,10 @@ So the sim publishes, the supervisor relays (the very bytes) and the nodes read 
 raw CDR. Writing patches the values into a template serialized by rclpy itself for that
 robot's frame names; reading follows the CDR layout (little endian, alignment relative to
 the payload after the 4-byte encapsulation header) and is tested against rclpy's own
-serialization both ways (test_odom_cdr.py; padding bytes are unspecified in CDR, so the
-tests compare messages, not bytes). Commands (TwistStamped) travel the same way.
+serialization both ways (test_cdr.py; padding bytes are unspecified in CDR, so the
+tests compare messages, not bytes). Commands (TwistStamped) travel the same way, and so
+does the supervision each follower gets every step (DiagnosticArray: building and taking it
+as objects cost more than everything else the supervisor did in a step).
 """
 
 import struct
@@ -127,3 +130,86 @@ class TwistStampedWriter:
         _STAMP.pack_into(buf, 4, *divmod(int(ns), 1_000_000_000))
         _TWIST.pack_into(buf, self.twist, float(v), 0.0, 0.0, 0.0, 0.0, float(omega))
         return bytes(buf)
+
+
+# ---------------------------------------------------------------- diagnostics
+
+class Status(typing.NamedTuple):
+    """The fields of a diagnostic_msgs/DiagnosticStatus."""
+
+    level: int
+    name: str
+    message: str
+    hardware_id: str = ''
+    values: tuple = ()      # ((key, value), ...), strings
+
+
+def _put_string(parts, size, text):
+    """Append a CDR string (uint32 length with the NUL, aligned to 4) at payload ``size``;
+    returns the new size."""
+    raw = text.encode('utf-8')
+    pad = -size % 4
+    parts.append(b'\x00' * pad + _U32.pack(len(raw) + 1) + raw + b'\x00')
+    return size + pad + 4 + len(raw) + 1
+
+
+def _put_u32(parts, size, n):
+    pad = -size % 4
+    parts.append(b'\x00' * pad + _U32.pack(n))
+    return size + pad + 4
+
+
+def encode_diagnostic_array(ns, statuses, frame_id=''):
+    """Serialized diagnostic_msgs/DiagnosticArray of ``statuses`` (Status) stamped ``ns``."""
+    parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
+    size = _STAMP.size              # offsets are relative to the payload
+    size = _put_string(parts, size, frame_id)
+    size = _put_u32(parts, size, len(statuses))
+    for st in statuses:
+        parts.append(bytes((int(st.level) & 0xFF,)))
+        size += 1
+        for text in (st.name, st.message, st.hardware_id):
+            size = _put_string(parts, size, text)
+        size = _put_u32(parts, size, len(st.values))
+        for key, value in st.values:
+            size = _put_string(parts, size, key)
+            size = _put_string(parts, size, value)
+    return b''.join(parts)
+
+
+def _get_u32(data, off):
+    off = _align(off, 4)
+    return _U32.unpack_from(data, off)[0], off + 4
+
+
+def _get_string(data, off):
+    n, off = _get_u32(data, off)
+    if n < 1 or off + n > len(data):
+        raise ValueError('diagnostics: a string runs past the end of the message')
+    return bytes(data[off:off + n - 1]).decode('utf-8', 'replace'), off + n
+
+
+def decode_diagnostic_array(data):
+    """(stamp ns, frame_id, [Status]) from serialized DiagnosticArray bytes."""
+    if data[:2] != _LE:
+        raise ValueError('diagnostics: only little-endian CDR is read')
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        frame, off = _get_string(data, 4 + _STAMP.size)
+        count, off = _get_u32(data, off)
+        statuses = []
+        for _ in range(count):
+            level = data[off]
+            name, off = _get_string(data, off + 1)
+            message, off = _get_string(data, off)
+            hardware_id, off = _get_string(data, off)
+            nvals, off = _get_u32(data, off)
+            values = []
+            for _ in range(nvals):
+                key, off = _get_string(data, off)
+                value, off = _get_string(data, off)
+                values.append((key, value))
+            statuses.append(Status(level, name, message, hardware_id, tuple(values)))
+    except (struct.error, IndexError) as exc:
+        raise ValueError(f'diagnostics: truncated message ({exc})') from None
+    return sec * 1_000_000_000 + nsec, frame, statuses

@@ -6,7 +6,7 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 
-from formation_ros.nodes.odom_cdr import OdometryWriter, decode
+from formation_ros.nodes.cdr import OdometryWriter, decode
 
 from ros_helpers import make_odometry
 
@@ -43,7 +43,7 @@ def test_decode_reads_any_frame_and_non_finite_values():
 def test_twist_stamped_codec_equals_rclpy(robot):
     from geometry_msgs.msg import Twist, TwistStamped
 
-    from formation_ros.nodes.odom_cdr import (TwistStampedWriter, decode_twist,
+    from formation_ros.nodes.cdr import (TwistStampedWriter, decode_twist,
                                               decode_twist_stamped)
     from formation_ros.nodes.wire import set_stamp
     msg = TwistStamped()
@@ -57,3 +57,42 @@ def test_twist_stamped_codec_equals_rclpy(robot):
     tw = Twist()
     tw.linear.x, tw.angular.z = math.inf, 2.0
     assert decode_twist(serialize_message(tw)) == (None, math.inf, 2.0)
+
+
+@pytest.mark.parametrize('statuses', [
+    [],
+    [('follower2', 'vr', '', [('relayed', 'reference@2000'), ('dropped', '')])],
+    [('a', 'll', 'hw-7', [('leader1', 'reference'), ('l13d', repr(2.8284271247461903)),
+                          ('k', ''), ('ü', 'ω 3')]),
+     ('bb', '', 'x' * 13, []), ('', 'down', '', [('distance', '1e-300')])],
+])
+@pytest.mark.parametrize('frame', ['', 'w', 'world'])
+def test_diagnostic_array_codec_equals_rclpy(statuses, frame):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from formation_ros.nodes.cdr import (Status, decode_diagnostic_array,
+                                         encode_diagnostic_array)
+    from formation_ros.nodes.wire import set_stamp
+    ns = 7_000_000_123
+    msg = DiagnosticArray()
+    set_stamp(msg.header.stamp, ns)
+    msg.header.frame_id = frame
+    ours_in = []
+    for i, (name, message, hw, values) in enumerate(statuses):
+        level = bytes((i % 4,))
+        msg.status.append(DiagnosticStatus(level=level, name=name, message=message,
+                                           hardware_id=hw,
+                                           values=[KeyValue(key=k, value=v) for k, v in values]))
+        ours_in.append(Status(i % 4, name, message, hw, tuple(values)))
+    ours = encode_diagnostic_array(ns, ours_in, frame)
+    assert deserialize_message(ours, DiagnosticArray) == msg
+    assert len(ours) == len(serialize_message(msg))
+    assert decode_diagnostic_array(serialize_message(msg)) == (ns, frame, ours_in)
+
+
+def test_diagnostic_array_decode_refuses_a_truncated_message():
+    from formation_ros.nodes.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
+    data = encode_diagnostic_array(5, [Status(0, 'follower1', 'vr', '', (('relayed', ''),))])
+    for cut in (len(data) - 1, len(data) - 9, 12):
+        with pytest.raises(ValueError, match='diagnostics'):
+            decode_diagnostic_array(data[:cut])
