@@ -11,6 +11,7 @@ from .nodes.follower import FollowerNode
 from .nodes.reference import ReferenceNode
 from .nodes.sim import SimNode
 from .nodes.supervisor import SupervisorNode
+from .nodes.world import hand_odometry
 
 
 def ros_args(params_file, overrides=()):
@@ -21,21 +22,28 @@ def ros_args(params_file, overrides=()):
     return args
 
 
-def build_graph(context, robots, reference, sim_time=True, record=None):
+def build_graph(context, robots, reference, sim_time=True, record=None, world=False):
     """Nodes of every robot, the supervisor and the sim, bound to ``context``; all but the
-    sim (the clock's source) on sim time. ``record``: a bag folder to record into."""
+    sim (the clock's source) on sim time. ``record``: a bag folder to record into.
+    ``world``: the sim hands odometry to the supervisor as in the world process (then the
+    supervisor cannot be taken out alone)."""
     st = [Parameter('use_sim_time', value=sim_time)]
     nodes = []
     if record is not None:
         from .bag.recorder import RecorderNode
         nodes.append(RecorderNode(context=context,
                                   parameter_overrides=[Parameter('output', value=str(record))]))
-    nodes.append(SupervisorNode(context=context, parameter_overrides=st))
+    supervisor = SupervisorNode(context=context, parameter_overrides=st,
+                                in_process_odometry=world)
+    nodes.append(supervisor)
     for name in robots:
         cls = ReferenceNode if name == reference else FollowerNode
         nodes.append(cls(context=context, namespace=name, parameter_overrides=st))
-    nodes.append(SimNode(context=context, parameter_overrides=[
-        Parameter('wait_for_recorder', value=record is not None)]))
+    sim = SimNode(context=context, parameter_overrides=[
+        Parameter('wait_for_recorder', value=record is not None)])
+    nodes.append(sim)
+    if world:
+        hand_odometry(sim, supervisor)
     return nodes
 
 
@@ -45,7 +53,7 @@ class Graph:
     A context manager: every node and the context are torn down on exit."""
 
     def __init__(self, params_file, overrides=(), domain_id=None, record=None,
-                 executor='events'):
+                 executor='events', world=False):
         from .core.scenario import load_scenario
         from .nodes.node_params import ALL
         import yaml
@@ -54,11 +62,13 @@ class Graph:
         self.ctx = rclpy.Context()
         kwargs = {} if domain_id is None else {'domain_id': domain_id}
         rclpy.init(args=ros_args(params_file, overrides), context=self.ctx, **kwargs)
+        self.world = world
         self.nodes, self.executor = [], None
         try:
             self.nodes = build_graph(self.ctx, [rb.name for rb in self.sc.robots],
                                      self.sc.reference.name,
-                                     sim_time=self.sc.mode == 'lockstep', record=record)
+                                     sim_time=self.sc.mode == 'lockstep', record=record,
+                                     world=world)
             # one executor for many nodes: the EventsExecutor is 2.3x faster here; tests that
             # kill a node use the SingleThreadedExecutor, which drops a removed node at once
             self.executor = make_executor(self.ctx, default=executor)
@@ -94,6 +104,8 @@ class Graph:
 
     def kill(self, node):
         """Take a node out without a goodbye, as a SIGKILL would: no zero command, nothing."""
+        if self.world and isinstance(node, (SimNode, SupervisorNode)):
+            raise ValueError('a world graph: the sim and the supervisor share one process')
         self.executor.remove_node(node)
         self.nodes.remove(node)
         node.destroy_node()
@@ -120,14 +132,15 @@ class Graph:
         self.close()
 
 
-def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, record=None):
+def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, record=None,
+                   world=False):
     """Run a scenario through the node graph in this process until the sim is done,
-    recording into the bag folder ``record`` if given.
+    recording into the bag folder ``record`` if given (``world``: as Graph).
 
     Returns (sim, supervisor, wall seconds of the stepping). Every node and the context are
     torn down (the bag finalized) before it returns.
     """
-    with Graph(params_file, overrides, domain_id, record) as g:
+    with Graph(params_file, overrides, domain_id, record, world=world) as g:
         sim = g.sim
         g.spin_until(lambda: sim.started, timeout, 'graph matched')
         t_start = time.monotonic()

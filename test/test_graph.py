@@ -17,11 +17,12 @@ from ros_helpers import fresh_domain
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_lockstep_graph_in_one_process_equals_the_offline_runner():
+@pytest.mark.parametrize('world', [False, True], ids=['subscribed', 'world'])
+def test_lockstep_graph_in_one_process_equals_the_offline_runner(world):
     path = config_path('paper_outside')
     dt = 0.002
     sim, sup, _ = run_in_process(path, [('dt', dt), ('duration', 12.0)],
-                                 domain_id=fresh_domain(), timeout=300)
+                                 domain_id=fresh_domain(), timeout=300, world=world)
     assert sim.finished and sim.missing == 0 and sim.rejected == 0
     offline = run_scenario(load_scenario(path, [('dt', dt), ('duration', 12.0)]))
     graph = [e.as_dict() for e in sup.events]

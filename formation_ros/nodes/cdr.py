@@ -144,72 +144,93 @@ class Status(typing.NamedTuple):
     values: tuple = ()      # ((key, value), ...), strings
 
 
-def _put_string(parts, size, text):
-    """Append a CDR string (uint32 length with the NUL, aligned to 4) at payload ``size``;
-    returns the new size."""
+_STRINGS = {}           # text -> its CDR bytes (length with the NUL, text, NUL): the keys,
+                        # names and mode words repeat every step
+
+
+def _cdr_string(text):
+    out = _STRINGS.get(text)
+    if out is None:
+        raw = text.encode('utf-8')
+        out = _U32.pack(len(raw) + 1) + raw + b'\x00'
+        if len(_STRINGS) < 4096:
+            _STRINGS[text] = out
+    return out
+
+
+def _cdr_string_once(text):
     raw = text.encode('utf-8')
-    pad = -size % 4
-    parts.append(b'\x00' * pad + _U32.pack(len(raw) + 1) + raw + b'\x00')
-    return size + pad + 4 + len(raw) + 1
+    return _U32.pack(len(raw) + 1) + raw + b'\x00'
 
 
-def _put_u32(parts, size, n):
-    pad = -size % 4
-    parts.append(b'\x00' * pad + _U32.pack(n))
-    return size + pad + 4
+_PAD = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')      # by size % 4
 
 
 def encode_diagnostic_array(ns, statuses, frame_id=''):
     """Serialized diagnostic_msgs/DiagnosticArray of ``statuses`` (Status) stamped ``ns``."""
     parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
+    put = parts.append
     size = _STAMP.size              # offsets are relative to the payload
-    size = _put_string(parts, size, frame_id)
-    size = _put_u32(parts, size, len(statuses))
+    chunks = [_cdr_string(frame_id), _U32.pack(len(statuses))]
     for st in statuses:
-        parts.append(bytes((int(st.level) & 0xFF,)))
+        for chunk in chunks:        # every one starts with a 4-aligned uint32
+            pad = _PAD[size % 4]
+            put(pad)
+            put(chunk)
+            size += len(pad) + len(chunk)
+        put(bytes((int(st.level) & 0xFF,)))
         size += 1
-        for text in (st.name, st.message, st.hardware_id):
-            size = _put_string(parts, size, text)
-        size = _put_u32(parts, size, len(st.values))
+        chunks = [_cdr_string(st.name), _cdr_string(st.message), _cdr_string(st.hardware_id),
+                  _U32.pack(len(st.values))]
         for key, value in st.values:
-            size = _put_string(parts, size, key)
-            size = _put_string(parts, size, value)
+            chunks.append(_cdr_string(key))
+            chunks.append(_cdr_string(value) if len(value) < 40 else _cdr_string_once(value))
+    for chunk in chunks:
+        pad = _PAD[size % 4]
+        put(pad)
+        put(chunk)
+        size += len(pad) + len(chunk)
     return b''.join(parts)
-
-
-def _get_u32(data, off):
-    off = _align(off, 4)
-    return _U32.unpack_from(data, off)[0], off + 4
-
-
-def _get_string(data, off):
-    n, off = _get_u32(data, off)
-    if n < 1 or off + n > len(data):
-        raise ValueError('diagnostics: a string runs past the end of the message')
-    return bytes(data[off:off + n - 1]).decode('utf-8', 'replace'), off + n
 
 
 def decode_diagnostic_array(data):
     """(stamp ns, frame_id, [Status]) from serialized DiagnosticArray bytes."""
     if data[:2] != _LE:
         raise ValueError('diagnostics: only little-endian CDR is read')
+    data = bytes(data)
+    end = len(data)
+    u32 = _U32.unpack_from
+
+    def strings(off, count):
+        """``count`` CDR strings from ``off``: (list, offset after). Alignment to 4 of the
+        absolute offset is alignment relative to the payload (which starts at 4)."""
+        out = []
+        for _ in range(count):
+            off += -off % 4
+            n = u32(data, off)[0]
+            off += 4
+            if n < 1 or off + n > end:
+                raise ValueError('diagnostics: a string runs past the end of the message')
+            out.append(data[off:off + n - 1].decode('utf-8', 'replace'))
+            off += n
+        return out, off
+
     try:
         sec, nsec = _STAMP.unpack_from(data, 4)
-        frame, off = _get_string(data, 4 + _STAMP.size)
-        count, off = _get_u32(data, off)
+        (frame,), off = strings(4 + _STAMP.size, 1)
+        off += -off % 4
+        count = u32(data, off)[0]
+        off += 4
         statuses = []
         for _ in range(count):
             level = data[off]
-            name, off = _get_string(data, off + 1)
-            message, off = _get_string(data, off)
-            hardware_id, off = _get_string(data, off)
-            nvals, off = _get_u32(data, off)
-            values = []
-            for _ in range(nvals):
-                key, off = _get_string(data, off)
-                value, off = _get_string(data, off)
-                values.append((key, value))
-            statuses.append(Status(level, name, message, hardware_id, tuple(values)))
+            (name, message, hardware_id), off = strings(off + 1, 3)
+            off += -off % 4
+            nvals = u32(data, off)[0]
+            off += 4
+            flat, off = strings(off, 2 * nvals)
+            statuses.append(Status(level, name, message, hardware_id,
+                                   tuple(zip(flat[::2], flat[1::2]))))
     except (struct.error, IndexError) as exc:
         raise ValueError(f'diagnostics: truncated message ({exc})') from None
     return sec * 1_000_000_000 + nsec, frame, statuses

@@ -66,6 +66,7 @@ class SimNode(Node):
                 lambda data, n=n: self.on_cmd(n, data), qos.STREAM, raw=True)
         self.read_cmd = decode_twist_stamped if stamped else decode_twist
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
+        self.in_process = []        # (ready(), take(bytes)) of readers in this process
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
         self.recorder_ready = not self.cfg['wait_for_recorder']
         if not self.recorder_ready:
@@ -122,10 +123,23 @@ class SimNode(Node):
                 self.clock_pub.publish(clk)
         else:                       # realtime: the ground truth is stamped with the wall
             ns = self.get_clock().now().nanoseconds
+        self.publish_odometry(ns)
+        self.step_wall = time.monotonic()
+
+    def publish_odometry(self, ns):
         for n in self.names:
             v, w = self.applied[n]
-            self.odom_pub[n].publish(self.odom_writer[n].encode(ns, self.pose[n], v, w))
-        self.step_wall = time.monotonic()
+            data = self.odom_writer[n].encode(ns, self.pose[n], v, w)
+            self.odom_pub[n].publish(data)
+            for _, take in self.in_process:
+                take(data)
+
+    def add_in_process_reader(self, ready, take):
+        """A node in this process that reads every robot's odometry: handed the very bytes
+        published, as rclcpp's intra-process communication would (no DDS round, no executor
+        event); ``ready()`` says when it listens. It stands for one of the
+        expected_subscribers."""
+        self.in_process.append((ready, take))
 
     def integrate(self, commands):
         for n in self.names:
@@ -159,7 +173,10 @@ class SimNode(Node):
     def graph_ready(self):
         if not self.recorder_ready:
             return False
-        need = self.cfg['expected_subscribers'] + (1 if self.cfg['wait_for_recorder'] else 0)
+        if not all(ready() for ready, _ in self.in_process):
+            return False
+        need = self.cfg['expected_subscribers'] - len(self.in_process) + \
+            (1 if self.cfg['wait_for_recorder'] else 0)
         for n in self.names:
             if self.odom_pub[n].get_subscription_count() < need:
                 return False
@@ -195,10 +212,7 @@ class SimNode(Node):
             self.absent.update(missing)
             self.advance()
         elif waited > self.cfg['resend_period']:
-            ns = step_nanoseconds(self.k, self.dt)
-            for n in self.names:
-                v, w = self.applied[n]
-                self.odom_pub[n].publish(self.odom_writer[n].encode(ns, self.pose[n], v, w))
+            self.publish_odometry(step_nanoseconds(self.k, self.dt))
             self.step_wall = time.monotonic() - self.cfg['resend_period'] / 2
 
     def realtime_step(self):

@@ -41,8 +41,12 @@ OWN = node_params.SUPERVISOR
 class SupervisorNode(Node):
     OWN_PARAMETERS = OWN
 
-    def __init__(self, **kwargs):
+    def __init__(self, in_process_odometry=False, **kwargs):
+        """``in_process_odometry``: the sim of this process hands over every odometry
+        message (take_odometry) instead of a subscription (the world process)."""
         super().__init__('supervisor', **kwargs)
+        self.in_process_odometry = in_process_odometry
+        self.ready = False
         self.sc = sc = declare_scenario(self)
         self.logic = SwitchingLogic(sc)
         self.names = [rb.name for rb in sc.robots]
@@ -88,9 +92,12 @@ class SupervisorNode(Node):
                 return
         self.ready_timer.cancel()
         lockstep = self.sc.mode == 'lockstep'
-        self.odom_subs = [self.create_subscription(
-            Odometry, f'/{n}/odom', self.on_odom if lockstep else self.on_odom_realtime,
-            qos.STREAM, raw=True) for n in self.names]
+        self.take_odometry = self.on_odom if lockstep else self.on_odom_realtime
+        if not self.in_process_odometry:
+            self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom',
+                                                       self.take_odometry, qos.STREAM, raw=True)
+                              for n in self.names]
+        self.ready = True
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')

@@ -115,7 +115,20 @@ def heard_from(d):
     return Heard(d.robot, d.ns, x, y, theta, v, d.omega)
 
 
+_MODE_STATUS = {}   # (robot, assignment, dropped) -> Status: the same every step of a phase
+
+
 def _mode_status(robot, assignment, dropped=None):
+    key = (robot, assignment, None if dropped is None else tuple(dropped))
+    st = _MODE_STATUS.get(key)
+    if st is None:
+        if len(_MODE_STATUS) > 256:
+            _MODE_STATUS.clear()
+        st = _MODE_STATUS[key] = _new_mode_status(robot, assignment, dropped)
+    return st
+
+
+def _new_mode_status(robot, assignment, dropped):
     values = () if assignment is None else _assignment_values(assignment)
     if dropped is not None:
         values += _pairs(dropped=','.join(dropped))
@@ -128,37 +141,50 @@ def make_mode(ns, robot, assignment):
 
 
 HEARD = 'heard'
+HEARD_KEY = 'stamp x y theta v omega'
 
 
 def make_supervision(ns, robot, assignment, heard, dropped=()):
     """A follower's supervision for a step, as CDR bytes: the first status is its mode (as
     make_mode, plus ``dropped``: the robots it needed and does not hear, out of range or an
-    injected loss); then one status (message 'heard') per robot it hears, ``heard`` [Heard]:
-    values stamp, x, y, theta, v, omega."""
+    injected loss); then one status (message 'heard') per robot it hears, ``heard`` [Heard],
+    with one value: key 'stamp x y theta v omega', those numbers space-separated (one
+    string, not six: a string costs more to write and read than its number)."""
     sts = [_mode_status(robot, assignment, dropped)]
     for h in heard:
-        sts.append(Status(OK, h.robot, HEARD, '', (
-            ('stamp', str(int(h.ns))), ('x', repr(float(h.x))), ('y', repr(float(h.y))),
-            ('theta', repr(float(h.theta))), ('v', repr(float(h.v))),
-            ('omega', repr(float(h.omega))))))
+        sts.append(Status(OK, h.robot, HEARD, '', ((HEARD_KEY, (
+            f'{int(h.ns)} {float(h.x)!r} {float(h.y)!r} {float(h.theta)!r} {float(h.v)!r} '
+            f'{float(h.omega)!r}')),)))
     return encode_diagnostic_array(ns, sts)
 
 
-def _number(vals, key, kind=float):
+def _heard(st):
+    """Heard of a 'heard' status; a value that does not read as a number is NaN (judged and
+    named by heard_problem)."""
+    fields = dict(st.values).get(HEARD_KEY, '').split()
+    fields += [''] * (6 - len(fields))
     try:
-        return kind(vals[key])
-    except (KeyError, ValueError):
-        return math.nan      # judged (and named) by heard_problem
+        stamp = int(fields[0])
+    except ValueError:
+        stamp = math.nan
+    numbers = []
+    for text in fields[1:6]:
+        try:
+            numbers.append(float(text))
+        except ValueError:
+            numbers.append(math.nan)
+    return Heard(st.name, stamp, *numbers)
 
 
-def parse_mode(msg):
-    """(stamp ns, LLAssignment or None, [Heard]) of a mode or supervision message (an object
-    or CDR bytes); a mode message hears nobody."""
-    ns, sts = statuses(msg)
-    st = sts[0]
-    vals = dict(st.values)
-    asg = None
-    if st.message == 'll':
+_MODES = {}         # a mode status -> its LLAssignment: it repeats every step of a phase
+
+
+def _assignment(st):
+    if st.message != 'll':
+        return None
+    asg = _MODES.get(st)
+    if asg is None:
+        vals = dict(st.values)
         asg = LLAssignment(
             robot=st.name, leaders=(vals['leader1'], vals['leader2']),
             l_desired=(float(vals['l13d']), float(vals['l23d'])),
@@ -166,15 +192,17 @@ def parse_mode(msg):
             target=(float(vals['target_x']), float(vals['target_y'])),
             target_in_area=vals['target_in_area'] == 'true',
             theta_a=float(vals['theta_a']), theta_b=float(vals['theta_b']))
-    heard = []
-    for h in sts[1:]:
-        if h.message != HEARD:
-            continue
-        v = dict(h.values)
-        stamp = _number(v, 'stamp', int)
-        heard.append(Heard(h.name, stamp, *(_number(v, k) for k in
-                                            ('x', 'y', 'theta', 'v', 'omega'))))
-    return ns, asg, heard
+        if len(_MODES) > 256:
+            _MODES.clear()
+        _MODES[st] = asg
+    return asg
+
+
+def parse_mode(msg):
+    """(stamp ns, LLAssignment or None, [Heard]) of a mode or supervision message (an object
+    or CDR bytes); a mode message hears nobody."""
+    ns, sts = statuses(msg)
+    return ns, _assignment(sts[0]), [_heard(st) for st in sts[1:] if st.message == HEARD]
 
 
 def heard_problem(h, now_ns, max_age, max_lead):

@@ -1,8 +1,9 @@
 """The world process: the sim and the supervisor, two nodes in one process with one executor
 (as a ROS 2 component container would hold them). Neither is a robot; together they stand
-for the ceiling camera and the radio. Each step's odometry then reaches the supervisor
-inside the process (Fast DDS delivers intra-process), so a lockstep step crosses two
-processes instead of three: x1.x the steps/s of one process per node (docs/performance.md).
+for the ceiling camera and the radio. The sim hands each odometry message it publishes to
+the supervisor in the process (the very bytes of /<robot>/odom, as rclcpp's intra-process
+communication would), so a lockstep step crosses two processes instead of three
+(docs/performance.md has what it gains).
 
 The sim runs on the wall clock (it is the clock's source), the supervisor on sim time in
 lockstep. The process keeps running once the sim is done, so the supervisor's latched events
@@ -16,14 +17,22 @@ from .sim import SimNode
 from .supervisor import SupervisorNode
 
 
+def hand_odometry(sim, supervisor):
+    """The sim hands every odometry message it publishes to the supervisor (built with
+    in_process_odometry=True) in this process."""
+    sim.add_in_process_reader(lambda: supervisor.ready,
+                              lambda data: supervisor.take_odometry(data))
+
+
 def make_world():
     sim = SimNode(parameter_overrides=[Parameter('use_sim_time', value=False)])
     try:
-        supervisor = SupervisorNode(parameter_overrides=[
+        supervisor = SupervisorNode(in_process_odometry=True, parameter_overrides=[
             Parameter('use_sim_time', value=sim.sc.mode == 'lockstep')])
     except Exception:
         sim.destroy_node()
         raise
+    hand_odometry(sim, supervisor)
     return [sim, supervisor]
 
 

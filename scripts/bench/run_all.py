@@ -3,16 +3,19 @@
 
 For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
   runner      the offline runner, steps/s (the limit the graph is compared with)
-  inproc      the node graph in lockstep, every node in one process (EventsExecutor, and
-              the SingleThreadedExecutor for 'inproc-single'), steps/s
-  procs       the node graph in lockstep, one process per node (scripts/run_graph.sh, the
-              EventsExecutor, Fast DDS synchronous publication as run_graph.sh sets it;
-              'procs-single': FORMATION_EXECUTOR=single; 'procs-async': Fast DDS's
-              asynchronous default), steps/s
+  inproc      the node graph in lockstep, every node in one process, the sim handing
+              odometry to the supervisor as in the world process (EventsExecutor;
+              'inproc-dds': the supervisor subscribed; 'inproc-single': that with the
+              SingleThreadedExecutor), steps/s
+  procs       the node graph in lockstep, one process per robot and the world process (sim
+              and supervisor) as scripts/run_graph.sh starts it (EventsExecutor, Fast DDS
+              synchronous publication); 'procs-nodes': one process per node
+              (--layout nodes); 'procs-single': FORMATION_EXECUTOR=single; 'procs-async':
+              Fast DDS's asynchronous default), steps/s
 and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
 to the command it causes (p50, p99, max) and missed sim periods.
 
-Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 1000]
+Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 2000]
                                 [--realtime-seconds 60] [--skip-procs]
 Run it on an otherwise idle machine; it prints the machine it ran on.
 """
@@ -65,9 +68,9 @@ def runner_rate(path, dt, wall=2.0):
         duration *= 4
 
 
-def inproc_rate(path, dt, steps, executor):
+def inproc_rate(path, dt, steps, executor, world=True):
     over = [('dt', dt), ('duration', steps * dt)]
-    with Graph(path, over, next_domain(), executor=executor) as g:
+    with Graph(path, over, next_domain(), executor=executor, world=world) as g:
         sim = g.sim
         g.spin_until(lambda: sim.started, 120, 'start')
         t0 = time.perf_counter()
@@ -75,8 +78,10 @@ def inproc_rate(path, dt, steps, executor):
         return sim.k / (time.perf_counter() - t0)
 
 
-def sim_log_rate(log):
-    text = open(log).read()
+def sim_log_rate(out):
+    """Steps/s from the sim's log in a run folder (world.log or sim.log)."""
+    log = os.path.join(out, 'world.log')
+    text = open(log if os.path.exists(log) else os.path.join(out, 'sim.log')).read()
     stamps = [float(x) for x in re.findall(r'\[(\d+\.\d+)\] \[sim\]: (?:graph matched|done)',
                                             text)]
     steps = int(re.search(r'done: (\d+) steps', text).group(1))
@@ -84,13 +89,14 @@ def sim_log_rate(log):
 
 
 def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=False,
-               publication='SYNCHRONOUS'):
+               publication='SYNCHRONOUS', layout='robots'):
     out = tempfile.mkdtemp(prefix='bench_run_')
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
                FORMATION_EXECUTOR='events' if events else 'single',
                RMW_FASTRTPS_PUBLICATION_MODE=publication)
     args = ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), path, '--dt', str(dt),
-            '--duration', str(steps * dt), '--out', out, '--mode', mode] + list(extra)
+            '--duration', str(steps * dt), '--out', out, '--mode', mode,
+            '--layout', layout] + list(extra)
     if not record:
         args.append('--no-record')
     proc = subprocess.run(args, env=env, capture_output=True, text=True, timeout=3600)
@@ -142,7 +148,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--sizes', default='2,3,6,12,24')
-    ap.add_argument('--graph-steps', type=int, default=1000)
+    ap.add_argument('--graph-steps', type=int, default=2000)
     ap.add_argument('--realtime-seconds', type=float, default=60.0)
     ap.add_argument('--skip-procs', action='store_true')
     args = ap.parse_args()
@@ -157,20 +163,21 @@ def main():
         row = {'followers': n, 'pairs': (n + 1) * n // 2,
                'runner': runner_rate(path, dt),
                'inproc': inproc_rate(path, dt, args.graph_steps, 'events'),
-               'inproc-single': inproc_rate(path, dt, max(args.graph_steps // 2, 50), 'single')}
+               'inproc-dds': inproc_rate(path, dt, args.graph_steps, 'events', world=False),
+               'inproc-single': inproc_rate(path, dt, max(args.graph_steps // 2, 50), 'single',
+                                            world=False)}
         if not args.skip_procs:
-            row['procs-single'] = sim_log_rate(os.path.join(procs_rate(
-                path, dt, args.graph_steps, events=False), 'sim.log'))
-            row['procs'] = sim_log_rate(os.path.join(procs_rate(
-                path, dt, args.graph_steps, events=True), 'sim.log'))
-            row['procs-async'] = sim_log_rate(os.path.join(procs_rate(
-                path, dt, args.graph_steps, events=True, publication='ASYNCHRONOUS'),
-                'sim.log'))
+            steps = args.graph_steps
+            row['procs'] = sim_log_rate(procs_rate(path, dt, steps))
+            row['procs-nodes'] = sim_log_rate(procs_rate(path, dt, steps, layout='nodes'))
+            row['procs-single'] = sim_log_rate(procs_rate(path, dt, steps, events=False))
+            row['procs-async'] = sim_log_rate(procs_rate(path, dt, steps,
+                                                         publication='ASYNCHRONOUS'))
         rows.append(row)
         print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
                                                for k, v in row.items()}, flush=True)
-    keys = [k for k in ('runner', 'inproc', 'inproc-single', 'procs', 'procs-single',
-                        'procs-async') if k in rows[0]]
+    keys = [k for k in ('runner', 'inproc', 'inproc-dds', 'inproc-single', 'procs',
+                        'procs-nodes', 'procs-single', 'procs-async') if k in rows[0]]
     print()
     print('| followers | pairs | ' + ' | '.join(f'{k} steps/s' for k in keys)
           + ' | ' + ' | '.join(f'{k} / runner' for k in keys[1:])
