@@ -96,3 +96,29 @@ def test_diagnostic_array_decode_refuses_a_truncated_message():
     for cut in (len(data) - 1, len(data) - 9, 12):
         with pytest.raises(ValueError, match='diagnostics'):
             decode_diagnostic_array(data[:cut])
+
+
+def test_diagnostic_array_memo_reuses_only_the_very_same_status():
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from formation_ros.nodes.cdr import Status, encode_diagnostic_array
+    a = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))
+    b = Status(0, 'follower1', 'll', '', (('leader1', 'follower2'), ('case', 'outside')))
+    heard = Status(0, 'reference', 'heard', '', (('stamp x', '5 1.5'),))
+    for st in (a, b, a, b):
+        data = encode_diagnostic_array(7, [st, heard], memo=1)
+        msg = deserialize_message(data, DiagnosticArray)
+        assert [kv.value for kv in msg.status[0].values] == [v for _, v in st.values]
+        assert msg.status[1].values[0].value == '5 1.5'
+
+
+def test_diagnostic_array_decode_memo_notices_any_change():
+    from formation_ros.nodes.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
+    a = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))
+    b = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'insidE')))
+    c = Status(1, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))
+    d = Status(0, 'follower1', 'll', '', (('leader1', 'reference'),))
+    heard = Status(0, 'reference', 'heard', '', (('stamp x', '5 1.5'),))
+    for st in (a, a, b, a, c, d, a):
+        assert decode_diagnostic_array(encode_diagnostic_array(9, [st, heard]), memo=1) == \
+            (9, '', [st, heard])

@@ -166,35 +166,60 @@ def _cdr_string_once(text):
 _PAD = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')      # by size % 4
 
 
-def encode_diagnostic_array(ns, statuses, frame_id=''):
-    """Serialized diagnostic_msgs/DiagnosticArray of ``statuses`` (Status) stamped ``ns``."""
-    parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
-    put = parts.append
-    size = _STAMP.size              # offsets are relative to the payload
-    chunks = [_cdr_string(frame_id), _U32.pack(len(statuses))]
-    for st in statuses:
-        for chunk in chunks:        # every one starts with a 4-aligned uint32
-            pad = _PAD[size % 4]
-            put(pad)
-            put(chunk)
-            size += len(pad) + len(chunk)
-        put(bytes((int(st.level) & 0xFF,)))
-        size += 1
-        chunks = [_cdr_string(st.name), _cdr_string(st.message), _cdr_string(st.hardware_id),
-                  _U32.pack(len(st.values))]
-        for key, value in st.values:
-            chunks.append(_cdr_string(key))
-            chunks.append(_cdr_string(value) if len(value) < 40 else _cdr_string_once(value))
+_KEPT = {}              # id(Status) -> (Status, start offset % 4, its bytes): memoized
+
+
+def _status_chunks(st):
+    chunks = [_cdr_string(st.name), _cdr_string(st.message), _cdr_string(st.hardware_id),
+              _U32.pack(len(st.values))]
+    for key, value in st.values:
+        chunks.append(_cdr_string(key))
+        chunks.append(_cdr_string(value) if len(value) < 40 else _cdr_string_once(value))
+    return chunks
+
+
+def _aligned(parts, size, chunks):
+    """Append ``chunks`` (each starting with a 4-aligned uint32) from payload offset
+    ``size``; returns the new size."""
     for chunk in chunks:
         pad = _PAD[size % 4]
-        put(pad)
-        put(chunk)
+        parts.append(pad)
+        parts.append(chunk)
         size += len(pad) + len(chunk)
+    return size
+
+
+def encode_diagnostic_array(ns, statuses, frame_id='', memo=0):
+    """Serialized diagnostic_msgs/DiagnosticArray of ``statuses`` (Status) stamped ``ns``.
+    ``memo``: the first ``memo`` statuses are kept, encoded, for the next calls with the very
+    same Status objects (a follower's mode status repeats every step of a phase)."""
+    parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
+    size = _aligned(parts, _STAMP.size, [_cdr_string(frame_id), _U32.pack(len(statuses))])
+    for i, st in enumerate(statuses):
+        parts.append(bytes((int(st.level) & 0xFF,)))
+        size += 1
+        if i >= memo:
+            size = _aligned(parts, size, _status_chunks(st))
+            continue
+        kept = _KEPT.get(id(st))
+        if kept is None or kept[0] is not st or kept[1] != size % 4:
+            own = []
+            _aligned(own, size, _status_chunks(st))
+            if len(_KEPT) > 256:
+                _KEPT.clear()
+            kept = _KEPT[id(st)] = (st, size % 4, b''.join(own))
+        parts.append(kept[2])
+        size += len(kept[2])
     return b''.join(parts)
 
 
-def decode_diagnostic_array(data):
-    """(stamp ns, frame_id, [Status]) from serialized DiagnosticArray bytes."""
+_SEEN = {}              # status name -> (its bytes after the level, Status): memoized
+
+
+def decode_diagnostic_array(data, memo=0):
+    """(stamp ns, frame_id, [Status]) from serialized DiagnosticArray bytes. ``memo``: the
+    first ``memo`` statuses are compared with the last ones of their names, byte for byte,
+    and not decoded again when they are the same."""
     if data[:2] != _LE:
         raise ValueError('diagnostics: only little-endian CDR is read')
     data = bytes(data)
@@ -222,15 +247,28 @@ def decode_diagnostic_array(data):
         count = u32(data, off)[0]
         off += 4
         statuses = []
-        for _ in range(count):
+        for i in range(count):
             level = data[off]
-            (name, message, hardware_id), off = strings(off + 1, 3)
+            start = off + 1
+            if i < memo:
+                (name,), _ = strings(start, 1)
+                seen = _SEEN.get(name)
+                if seen is not None and seen[1].level == level and \
+                        data.startswith(seen[0], start):
+                    statuses.append(seen[1])
+                    off = start + len(seen[0])
+                    continue
+            (name, message, hardware_id), off = strings(start, 3)
             off += -off % 4
             nvals = u32(data, off)[0]
             off += 4
             flat, off = strings(off, 2 * nvals)
             statuses.append(Status(level, name, message, hardware_id,
                                    tuple(zip(flat[::2], flat[1::2]))))
+            if i < memo:
+                if len(_SEEN) > 256:
+                    _SEEN.clear()
+                _SEEN[name] = (data[start:off], statuses[-1])
     except (struct.error, IndexError) as exc:
         raise ValueError(f'diagnostics: truncated message ({exc})') from None
     return sec * 1_000_000_000 + nsec, frame, statuses

@@ -78,7 +78,7 @@ def _message(ns, statuses):
 def statuses(msg):
     """(stamp ns, [Status]) of a DiagnosticArray: a message object or its CDR bytes."""
     if isinstance(msg, (bytes, bytearray, memoryview)):
-        ns, _, sts = decode_diagnostic_array(msg)
+        ns, _, sts = decode_diagnostic_array(msg, memo=1)   # a mode repeats every step
         return ns, sts
     return stamp_to_ns(msg.header.stamp), [
         Status(ord(st.level) if isinstance(st.level, bytes) else int(st.level), st.name,
@@ -155,7 +155,7 @@ def make_supervision(ns, robot, assignment, heard, dropped=()):
         sts.append(Status(OK, h.robot, HEARD, '', ((HEARD_KEY, (
             f'{int(h.ns)} {float(h.x)!r} {float(h.y)!r} {float(h.theta)!r} {float(h.v)!r} '
             f'{float(h.omega)!r}')),)))
-    return encode_diagnostic_array(ns, sts)
+    return encode_diagnostic_array(ns, sts, memo=1)
 
 
 def _heard(st):
