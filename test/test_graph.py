@@ -64,11 +64,26 @@ def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path, layout,
     assert 'Traceback' not in proc.stderr
 
 
-def test_realtime_graph_runs_on_wall_clock_timers():
+def test_shell_script_realtime_world_process_ends_cleanly(tmp_path):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    out = tmp_path / 'run'
+    proc = subprocess.run(
+        ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), 'paper_outside', '--mode',
+         'realtime', '-p', 'rate:=50.0', '--duration', '1.0', '--out', str(out),
+         '--no-record'], capture_output=True, text=True, timeout=180, env=env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'done: 50 steps' in (out / 'world.log').read_text()
+    for name in ('world', 'reference', 'follower1', 'follower2'):
+        assert 'Traceback' not in (out / f'{name}.log').read_text()
+
+
+@pytest.mark.parametrize('world', [False, True], ids=['subscribed', 'world'])
+def test_realtime_graph_runs_on_wall_clock_timers(world):
     path = config_path('paper_outside')
     sim, sup, wall = run_in_process(path, [('mode', 'realtime'), ('rate', 50.0),
                                            ('duration', 2.0)], domain_id=fresh_domain(),
-                                    timeout=60)
+                                    timeout=60, world=world)
     assert sim.finished and sim.k == 100
     assert 1.5 < wall < 4.0                      # paced by the wall clock, not as fast as it can
     kinds = [e.kind for e in sup.events]

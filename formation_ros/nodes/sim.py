@@ -131,8 +131,9 @@ class SimNode(Node):
             v, w = self.applied[n]
             data = self.odom_writer[n].encode(ns, self.pose[n], v, w)
             self.odom_pub[n].publish(data)
-            for _, take in self.in_process:
-                take(data)
+            for ready, take in self.in_process:
+                if ready():         # as a subscription: nothing before it exists
+                    take(data)
 
     def add_in_process_reader(self, ready, take):
         """A node in this process that reads every robot's odometry: handed the very bytes

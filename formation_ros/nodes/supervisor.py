@@ -46,8 +46,9 @@ class SupervisorNode(Node):
         message (take_odometry) instead of a subscription (the world process)."""
         super().__init__('supervisor', **kwargs)
         self.in_process_odometry = in_process_odometry
-        self.ready = False
+        self.ready = False          # listening to odometry (check_ready)
         self.sc = sc = declare_scenario(self)
+        self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime
         self.logic = SwitchingLogic(sc)
         self.names = [rb.name for rb in sc.robots]
         self.ref = sc.reference.name
@@ -92,7 +93,6 @@ class SupervisorNode(Node):
                 return
         self.ready_timer.cancel()
         lockstep = self.sc.mode == 'lockstep'
-        self.take_odometry = self.on_odom if lockstep else self.on_odom_realtime
         if not self.in_process_odometry:
             self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom',
                                                        self.take_odometry, qos.STREAM, raw=True)
