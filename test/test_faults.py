@@ -328,8 +328,8 @@ def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path, layout, 
     for r in ('reference', 'follower1', 'follower2'):
         # no command after the last step but the zero Twist each sends when it stops
         assert counts[f'/{r}/cmd_vel'] <= steps + 1
-    others = ['reference', 'follower1', 'follower2'] + (['supervisor'] if layout == 'nodes' else [])
-    for name in others:
+    others = ['supervisor'] if layout == 'nodes' else []
+    for name in ['reference', 'follower1', 'follower2'] + others:
         assert 'Traceback' not in (out / f'{name}.log').read_text()
 
 
