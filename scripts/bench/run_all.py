@@ -12,6 +12,8 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
               synchronous publication); 'procs-nodes': one process per node
               (--layout nodes); 'procs-single': FORMATION_EXECUTOR=single; 'procs-async':
               Fast DDS's asynchronous default), steps/s
+  floor       (once) the same messages per step between a hub and three robot processes
+              with no work at all (bench_floor.py): the most procs could reach here
 and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
 to the command it causes (p50, p99, max) and missed sim periods.
 
@@ -32,6 +34,7 @@ from datetime import datetime
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_LOG_DIR', os.path.join(ROOT, 'runs', 'bench_ros_log'))
 
@@ -39,6 +42,7 @@ from formation_ros.core.scenario import load_scenario  # noqa: E402
 from formation_ros.graph import Graph  # noqa: E402
 from formation_ros.runner import run_scenario  # noqa: E402
 from formation_ros.scenarios import formation_scenario, write_scenario  # noqa: E402
+from bench_floor import floor_rate  # noqa: E402
 
 DOMAIN = [150]
 
@@ -156,6 +160,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix='bench_')
     print(f'formation_ros benchmarks, {datetime.now():%Y-%m-%d %H:%M}, {platform.node()}, '
           f'{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}')
+    floor = None if args.skip_procs else floor_rate(5000, next_domain())
     rows = []
     for n in sizes:
         path = scenario_file(n, tmp)
@@ -192,6 +197,12 @@ def main():
               + f' | {growth:.2f} |')
     print('\n(cost per step vs pairs: (cost per step / cost of the first row) divided by '
           '(pairs / pairs of the first row); <= 1 means growing no faster than the pairs)')
+    if floor is not None:
+        paper = rows[0]
+        print(f"\nmessaging floor (3 robot processes, no work): {floor:,.0f} steps/s; "
+              f"{paper['followers']} followers: procs {paper['procs'] / floor:.2f} of it, "
+              f"procs-nodes {paper['procs-nodes'] / floor:.2f}, inproc "
+              f"{paper['inproc'] / floor:.2f}")
     if args.realtime_seconds > 0:
         rt = realtime_latency(args.realtime_seconds)
         print(f"\nrealtime, 100 Hz, 2 followers, recorder on, {rt['seconds']:g} s: odometry -> "
