@@ -14,8 +14,9 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
               Fast DDS's asynchronous default), steps/s
   floor       (once) the same messages per step between a hub and three robot processes
               with no work at all (bench_floor.py): the most procs could reach here
-and, once, the realtime graph at 100 Hz with the recorder: latency from a robot's odometry
-to the command it causes (p50, p99, max) and missed sim periods.
+and, for every size, the realtime graph at 100 Hz with the recorder (one process per robot
+and the world): latency from a follower's odometry to the command it causes (p50, p99, max)
+and the sim's missed periods (a period more than 1.5x late).
 
 Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 2000]
                                 [--realtime-seconds 60] [--skip-procs]
@@ -109,13 +110,12 @@ def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=F
     return out
 
 
-def realtime_latency(seconds):
-    """Realtime at 100 Hz with the recorder, 2 followers: latencies from the bag."""
+def realtime_latency(path, seconds):
+    """Realtime at 100 Hz with the recorder: latencies from the bag."""
     import numpy as np
     from formation_ros.bag.reader import find_bag
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
-    path = os.path.join(ROOT, 'config', 'paper_outside.yaml')
     out = procs_rate(path, 0.01, int(seconds * 100), mode='realtime',
                      extra=['-p', 'rate:=100.0'], record=True)
     odom, cmds = {}, {}
@@ -204,10 +204,16 @@ def main():
               f"procs-nodes {paper['procs-nodes'] / floor:.2f}, inproc "
               f"{paper['inproc'] / floor:.2f}")
     if args.realtime_seconds > 0:
-        rt = realtime_latency(args.realtime_seconds)
-        print(f"\nrealtime, 100 Hz, 2 followers, recorder on, {rt['seconds']:g} s: odometry -> "
-              f"command latency p50 {rt['p50']:.2f} ms, p99 {rt['p99']:.2f} ms, max "
-              f"{rt['max']:.2f} ms; missed sim periods {rt['missed']} of {rt['periods']}")
+        print(f'\nrealtime, 100 Hz, recorder on, {args.realtime_seconds:g} s each, one process '
+              'per robot and the world: latency from a follower\'s odometry to the command it '
+              'causes, and missed sim periods (more than 1.5x late)\n')
+        print('| followers | p50 ms | p99 ms | max ms | missed periods |')
+        print('| --- | --- | --- | --- | --- |')
+        for n in sizes:
+            rt = realtime_latency(scenario_file(n, tmp), args.realtime_seconds)
+            print(f"| {n} | {rt['p50']:.2f} | {rt['p99']:.2f} | {rt['max']:.2f} | "
+                  f"{rt['missed']} of {rt['periods']} "
+                  f"({100.0 * rt['missed'] / max(rt['periods'], 1):.1f}%) |", flush=True)
 
 
 if __name__ == '__main__':
