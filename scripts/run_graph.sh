@@ -124,9 +124,20 @@ if [ "$status" -eq 0 ]; then
     || status=1
 fi
 stop_all
+stop_grace=15   # s: a node's process that has not exited by then after SIGINT is killed
+deadline=$((SECONDS + stop_grace))
 for i in "${!pids[@]}"; do
   [ "${pids[$i]}" = "$sim_pid" ] && [ "$layout" = nodes ] && continue
   [ "${pids[$i]}" = "$rec_pid" ] && continue
+  while kill -0 "${pids[$i]}" 2>/dev/null && [ "$SECONDS" -lt "$deadline" ]; do sleep 0.1; done
+  if kill -0 "${pids[$i]}" 2>/dev/null; then
+    # seen once in ~100 runs: Fast DDS spinning in DomainParticipant::set_listener while
+    # the node is destroyed as its peers leave; the run itself was complete
+    echo "formation_ros: ${labels[$i]} did not stop within ${stop_grace} s of SIGINT (stuck" \
+         "in its DDS teardown); killed it. The run's results are complete." >&2
+    kill -KILL "${pids[$i]}" 2>/dev/null; wait "${pids[$i]}" 2>/dev/null
+    continue
+  fi
   wait "${pids[$i]}"; rc=$?
   if [ "$rc" -ne 0 ]; then
     echo "formation_ros: ${labels[$i]} exited with $rc (see $out/${labels[$i]}.log)" >&2
