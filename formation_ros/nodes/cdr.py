@@ -144,23 +144,19 @@ class Status(typing.NamedTuple):
     values: tuple = ()      # ((key, value), ...), strings
 
 
-_STRINGS = {}           # text -> its CDR bytes (length with the NUL, text, NUL): the keys,
-                        # names and mode words repeat every step
+_STRINGS = {}           # text -> its CDR bytes (length with the NUL, text, NUL)
 
 
-def _cdr_string(text):
+def _cdr_string(text, keep=True):
+    """CDR bytes of a string; ``keep``: remembered for the next time (the keys, names and mode
+    words repeat every step; a state's numbers do not)."""
     out = _STRINGS.get(text)
     if out is None:
         raw = text.encode('utf-8')
         out = _U32.pack(len(raw) + 1) + raw + b'\x00'
-        if len(_STRINGS) < 4096:
+        if keep and len(_STRINGS) < 4096:
             _STRINGS[text] = out
     return out
-
-
-def _cdr_string_once(text):
-    raw = text.encode('utf-8')
-    return _U32.pack(len(raw) + 1) + raw + b'\x00'
 
 
 _PAD = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')      # by size % 4
@@ -174,7 +170,7 @@ def _status_chunks(st):
               _U32.pack(len(st.values))]
     for key, value in st.values:
         chunks.append(_cdr_string(key))
-        chunks.append(_cdr_string(value) if len(value) < 40 else _cdr_string_once(value))
+        chunks.append(_cdr_string(value, keep=len(value) < 40))
     return chunks
 
 
