@@ -46,7 +46,6 @@ class SupervisorNode(Node):
         message (take_odometry) instead of a subscription (the world process)."""
         super().__init__('supervisor', **kwargs)
         self.in_process_odometry = in_process_odometry
-        self.ready = False          # listening to odometry (check_ready)
         self.sc = sc = declare_scenario(self)
         self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime
         self.logic = SwitchingLogic(sc)
@@ -87,6 +86,11 @@ class SupervisorNode(Node):
         for n in self.names:
             self.mode_pub[n].publish(make_mode(0, n, None))
 
+    @property
+    def ready(self):
+        """Listening to odometry: every follower listens to its supervision (check_ready)."""
+        return self.ready_timer.is_canceled()
+
     def check_ready(self):
         for n in self.followers:
             if self.supervision_pub[n].get_subscription_count() < 1:
@@ -97,7 +101,6 @@ class SupervisorNode(Node):
             self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom',
                                                        self.take_odometry, qos.STREAM, raw=True)
                               for n in self.names]
-        self.ready = True
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')

@@ -86,13 +86,26 @@ def statuses(msg):
         for st in msg.status]
 
 
+def _phase_values(p):
+    """The values of an l-l phase that an LLAssignment and an Event both carry."""
+    return _pairs(leader1=p.leaders[0], leader2=p.leaders[1],
+                  l13d=float(p.l_desired[0]), l23d=float(p.l_desired[1]), case=p.case,
+                  design=p.design, target_x=float(p.target[0]), target_y=float(p.target[1]),
+                  target_in_area=p.target_in_area, theta_a=float(p.theta_a),
+                  theta_b=float(p.theta_b))
+
+
+def _phase_fields(v):
+    """_phase_values read back: keyword arguments of LLAssignment and Event."""
+    return dict(leaders=(v['leader1'], v['leader2']),
+                l_desired=(float(v['l13d']), float(v['l23d'])), case=v['case'],
+                design=v['design'], target=(float(v['target_x']), float(v['target_y'])),
+                target_in_area=v['target_in_area'] == 'true',
+                theta_a=float(v['theta_a']), theta_b=float(v['theta_b']))
+
+
 def _assignment_values(asg):
-    return _pairs(leader1=asg.leaders[0], leader2=asg.leaders[1],
-                  l13d=float(asg.l_desired[0]), l23d=float(asg.l_desired[1]),
-                  t_start=float(asg.t_start), case=asg.case, design=asg.design,
-                  target_x=float(asg.target[0]), target_y=float(asg.target[1]),
-                  target_in_area=asg.target_in_area, theta_a=float(asg.theta_a),
-                  theta_b=float(asg.theta_b))
+    return _phase_values(asg) + _pairs(t_start=float(asg.t_start))
 
 
 class Heard(typing.NamedTuple):
@@ -185,13 +198,8 @@ def _assignment(st):
     asg = _MODES.get(st)
     if asg is None:
         vals = dict(st.values)
-        asg = LLAssignment(
-            robot=st.name, leaders=(vals['leader1'], vals['leader2']),
-            l_desired=(float(vals['l13d']), float(vals['l23d'])),
-            t_start=float(vals['t_start']), case=vals['case'], design=vals['design'],
-            target=(float(vals['target_x']), float(vals['target_y'])),
-            target_in_area=vals['target_in_area'] == 'true',
-            theta_a=float(vals['theta_a']), theta_b=float(vals['theta_b']))
+        asg = LLAssignment(robot=st.name, t_start=float(vals['t_start']),
+                           **_phase_fields(vals))
         if len(_MODES) > 256:
             _MODES.clear()
         _MODES[st] = asg
@@ -218,12 +226,7 @@ def make_event(ns, event):
     level = WARN if event.kind == 'unresolved' else OK
     vals = _pairs(t=float(event.t), other=event.other)
     if event.leaders:
-        vals += _pairs(leader1=event.leaders[0], leader2=event.leaders[1],
-                       l13d=float(event.l_desired[0]), l23d=float(event.l_desired[1]),
-                       case=event.case, design=event.design,
-                       target_x=float(event.target[0]), target_y=float(event.target[1]),
-                       target_in_area=event.target_in_area,
-                       theta_a=float(event.theta_a), theta_b=float(event.theta_b))
+        vals += _phase_values(event)
     if event.l_final:
         vals += _pairs(l13=float(event.l_final[0]), l23=float(event.l_final[1]),
                        l_error=float(event.l_error))
@@ -234,13 +237,7 @@ def parse_event(msg):
     """The core Event back from make_event's message (an object or CDR bytes)."""
     st = statuses(msg)[1][0]
     v = dict(st.values)
-    kw = {}
-    if 'leader1' in v:
-        kw = dict(leaders=(v['leader1'], v['leader2']),
-                  l_desired=(float(v['l13d']), float(v['l23d'])), case=v['case'],
-                  design=v['design'], target=(float(v['target_x']), float(v['target_y'])),
-                  target_in_area=v['target_in_area'] == 'true',
-                  theta_a=float(v['theta_a']), theta_b=float(v['theta_b']))
+    kw = _phase_fields(v) if 'leader1' in v else {}
     if 'l13' in v:
         kw.update(l_final=(float(v['l13']), float(v['l23'])), l_error=float(v['l_error']))
     return Event(kind=st.message, t=float(v['t']), robot=st.name, other=v.get('other', ''),
