@@ -8,7 +8,7 @@ import subprocess
 import pytest
 
 from formation_ros.core.scenario import load_scenario
-from formation_ros.graph import run_in_process
+from formation_ros.graph import Graph, run_in_process
 from formation_ros.runner import run_scenario
 
 from conftest import config_path
@@ -106,3 +106,31 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
     for name, pose in sim.pose.items():
         assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
                                          abs=1e-9)
+
+
+def test_world_sends_each_follower_its_supervision_right_after_its_odometry():
+    """The world (sim and supervisor in one process) publishes a step as odometry of a robot,
+    then that robot's supervision, robot by robot: both reach a follower together."""
+    path = config_path('paper_outside')
+    with Graph(path, [('dt', 0.01), ('duration', 0.2)], fresh_domain(), world=True) as g:
+        order = []
+
+        def logged(pub, topic):
+            publish = pub.publish
+            pub.publish = lambda data: (order.append(topic), publish(data))
+        for n, pub in g.sim.odom_pub.items():
+            logged(pub, f'/{n}/odom')
+        for n, pub in g.supervisor.supervision_pub.items():
+            logged(pub, f'/{n}/supervision')
+        g.spin_until(lambda: g.sim.finished, 60, 'end of the run')
+    robots = [rb.name for rb in g.sc.robots]
+    step = []
+    for n in robots:
+        step.append(f'/{n}/odom')
+        if n != g.sc.reference.name:
+            step.append(f'/{n}/supervision')
+    # step 0 goes out before the supervisor listens (odometry only); every later step whole
+    steps = [order[i:i + len(step)] for i in range(order.index(step[1]) - 1, len(order),
+                                                   len(step))]
+    assert len(steps) >= 15
+    assert all(s == step for s in steps)

@@ -1,4 +1,4 @@
-"""What every node's main() does: init, spin with spin_once loops, stop cleanly."""
+"""What every node's main() does: init, spin in bounded slices, stop cleanly."""
 
 import os
 import sys
@@ -6,6 +6,7 @@ import sys
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 from ..core.scenario import ScenarioError
 
@@ -18,7 +19,7 @@ def wall_clock():
 def make_executor(context=None, default='single'):
     """The executor to spin: FORMATION_EXECUTOR=events|single, else ``default``. rclpy's
     EventsExecutor costs about a third of the SingleThreadedExecutor's CPU here; both are
-    driven with spin_once(timeout_sec=...) loops only (the EventsExecutor hangs otherwise)."""
+    driven with a timeout only (the EventsExecutor hangs otherwise)."""
     kind = os.environ.get('FORMATION_EXECUTOR', default)
     kw = {} if context is None else {'context': context}
     if kind == 'events':
@@ -48,9 +49,14 @@ def run_node(factory, args=None, name='node'):
         executor = make_executor(default='events')
         for node in nodes:
             executor.add_node(node)
+        # spin in slices of 0.1 s on a future that never completes: the executor handles
+        # every event of a slice without coming back to Python (x1.15-1.2 steps/s over a
+        # spin_once per event in scripts/bench/bench_floor.py); a finished node ends the
+        # process within a slice
+        never = Future()
         while rclpy.ok() and not all(getattr(n, 'finished', False) for n in nodes):
             try:
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_until_future_complete(never, timeout_sec=0.1)
             except Exception:
                 if rclpy.ok():
                     raise

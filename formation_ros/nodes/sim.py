@@ -66,7 +66,7 @@ class SimNode(Node):
                 lambda data, n=n: self.on_cmd(n, data), qos.STREAM, raw=True)
         self.read_cmd = decode_twist_stamped if stamped else decode_twist
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
-        self.in_process = []        # (ready(), take(bytes)) of readers in this process
+        self.in_process = []        # (ready, take, after) of readers in this process
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
         self.recorder_ready = not self.cfg['wait_for_recorder']
         if not self.recorder_ready:
@@ -127,20 +127,27 @@ class SimNode(Node):
         self.step_wall = time.monotonic()
 
     def publish_odometry(self, ns):
+        out = []
         for n in self.names:
             v, w = self.applied[n]
-            data = self.odom_writer[n].encode(ns, self.pose[n], v, w)
+            out.append((n, self.odom_writer[n].encode(ns, self.pose[n], v, w)))
+        readers = [r for r in self.in_process if r[0]()]   # as a subscription: none before
+        for _, take, _ in readers:
+            for _, data in out:
+                take(data)
+        for n, data in out:
             self.odom_pub[n].publish(data)
-            for ready, take in self.in_process:
-                if ready():         # as a subscription: nothing before it exists
-                    take(data)
+            for _, _, after in readers:
+                after(n)
 
-    def add_in_process_reader(self, ready, take):
+    def add_in_process_reader(self, ready, take, after=None):
         """A node in this process that reads every robot's odometry: handed the very bytes
         published, as rclcpp's intra-process communication would (no DDS round, no executor
-        event); ``ready()`` says when it listens. It stands for one of the
-        expected_subscribers."""
-        self.in_process.append((ready, take))
+        event), all of a step's before any goes out; ``ready()`` says when it listens. It
+        stands for one of the expected_subscribers. ``after(robot)``, if given, runs right
+        after the robot's odometry is published: the supervisor sends the robot's supervision
+        there, so the two reach the robot together (one wake-up instead of two)."""
+        self.in_process.append((ready, take, after or (lambda robot: None)))
 
     def integrate(self, commands):
         for n in self.names:
@@ -174,7 +181,7 @@ class SimNode(Node):
     def graph_ready(self):
         if not self.recorder_ready:
             return False
-        if not all(ready() for ready, _ in self.in_process):
+        if not all(ready() for ready, _, _ in self.in_process):
             return False
         need = self.cfg['expected_subscribers'] - len(self.in_process) + \
             (1 if self.cfg['wait_for_recorder'] else 0)

@@ -43,7 +43,9 @@ class SupervisorNode(Node):
 
     def __init__(self, in_process_odometry=False, **kwargs):
         """``in_process_odometry``: the sim of this process hands over every odometry
-        message (take_odometry) instead of a subscription (the world process)."""
+        message (take_odometry) instead of a subscription (the world process), and a
+        step's supervision of each follower is held until the sim has published that
+        follower's odometry (release_supervision)."""
         super().__init__('supervisor', **kwargs)
         self.in_process_odometry = in_process_odometry
         self.sc = sc = declare_scenario(self)
@@ -57,6 +59,7 @@ class SupervisorNode(Node):
         self.inbox = {}
         self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
+        self.held = {}              # in-process odometry: follower -> its step's supervision
         self.links = None
         self.supervision_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/supervision',
                                                          qos.STREAM) for n in self.followers}
@@ -183,14 +186,24 @@ class SupervisorNode(Node):
                     heard.append(delayed[other])
             self.dropped_relays += len(dropped)
             sent.append((self.supervision_pub[n], make_supervision(ns, n, asg, heard, dropped)))
-        for pub, out in sent:
-            pub.publish(out)
+        if self.in_process_odometry and self.sc.mode == 'lockstep':
+            self.held = dict(zip(self.followers, sent))
+        else:
+            for pub, out in sent:
+                pub.publish(out)
         self.last = (ns, sent)
         period = self.cfg['marker_period']
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
             self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
             self.distance_pub.publish(distances_message(links))
+
+    def release_supervision(self, robot):
+        """In-process odometry: send the robot's held supervision (the sim has just published
+        its odometry)."""
+        held = self.held.pop(robot, None)
+        if held is not None:
+            held[0].publish(held[1])
 
     def delayed(self, ns, msgs):
         """Each robot's state as relayed (Heard): the current one, or (relay_delay > 0) the

@@ -19,9 +19,11 @@ from .supervisor import SupervisorNode
 
 def hand_odometry(sim, supervisor):
     """The sim hands every odometry message it publishes to the supervisor (built with
-    in_process_odometry=True) in this process."""
+    in_process_odometry=True) in this process, and the supervisor sends each follower's
+    supervision right after that follower's odometry."""
     sim.add_in_process_reader(lambda: supervisor.ready,
-                              lambda data: supervisor.take_odometry(data))
+                              lambda data: supervisor.take_odometry(data),
+                              lambda robot: supervisor.release_supervision(robot))
 
 
 def make_world():

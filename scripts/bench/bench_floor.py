@@ -1,15 +1,15 @@
 #!/usr/bin/env python3
 """The messaging floor of the lockstep graph, one process per robot: the same messages per
-step as the paper's scenario, with no work at all.
+step as a scenario with N followers (the paper's: 2), with no work at all.
 
-A hub process (the world's place) publishes each step an Odometry to each of three robot
-processes and a DiagnosticArray to two of them (the followers' supervision); each robot
-answers with a TwistStamped once it has its inputs (the reference: its odometry; a follower:
-both); the hub waits for the three answers. Raw CDR, the EventsExecutor, Fast DDS synchronous
-publication, as scripts/run_graph.sh runs the graph. The graph can never be faster than
-this; run_all.py reports the graph's steps/s against it.
+A hub process (the world's place) publishes each step an Odometry to each of the N + 1 robot
+processes and a DiagnosticArray to the N followers (their supervision); each robot answers
+with a TwistStamped once it has its inputs (the reference: its odometry; a follower: both);
+the hub waits for the N + 1 answers. Raw CDR, the EventsExecutor spun in slices, Fast DDS
+synchronous publication, as scripts/run_graph.sh runs the graph. The graph can never be
+faster than this; run_all.py reports the graph's steps/s against it.
 
-Usage: scripts/bench/bench_floor.py [--steps 5000]
+Usage: scripts/bench/bench_floor.py [--steps 5000] [--followers 2]
 """
 
 import argparse
@@ -18,18 +18,21 @@ import subprocess
 import sys
 import time
 
-ROBOTS = ('r0', 'r1', 'r2')
+def _robots(followers):
+    return [f'r{i}' for i in range(followers + 1)]
 
 
-def _node(role, steps):
+def _node(role, steps, followers):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistStamped
     from nav_msgs.msg import Odometry
     from rclpy.experimental import EventsExecutor
     from rclpy.serialization import serialize_message
+    from rclpy.task import Future
 
     from formation_ros.nodes import qos
+    robots = _robots(followers)
     rclpy.init()
     node = rclpy.create_node(f'floor_{role}')
     ex = EventsExecutor()
@@ -39,10 +42,10 @@ def _node(role, steps):
     cmd = serialize_message(TwistStamped())
     try:
         if role == 'hub':
-            op = [node.create_publisher(Odometry, f'/{n}/odom', qos.STREAM) for n in ROBOTS]
+            op = [node.create_publisher(Odometry, f'/{n}/odom', qos.STREAM) for n in robots]
             sp = [node.create_publisher(DiagnosticArray, f'/{n}/supervision', qos.STREAM)
-                  for n in ROBOTS[1:]]
-            got, done = set(), [0]
+                  for n in robots[1:]]
+            got, done, end = set(), [0], Future()
 
             def send():
                 for p in op:
@@ -52,13 +55,16 @@ def _node(role, steps):
 
             def on_cmd(i):
                 got.add(i)
-                if len(got) == len(ROBOTS):
+                if len(got) == len(robots):
                     got.clear()
                     done[0] += 1
-                    send()
+                    if done[0] < steps:
+                        send()
+                    else:
+                        end.set_result(time.perf_counter())
             subs = [node.create_subscription(TwistStamped, f'/{n}/cmd_vel',
                                              lambda d, i=i: on_cmd(i), qos.STREAM, raw=True)
-                    for i, n in enumerate(ROBOTS)]
+                    for i, n in enumerate(robots)]
             deadline = time.monotonic() + 60
             while not (all(p.get_subscription_count() for p in op + sp)
                        and all(s.get_publisher_count() for s in subs)):
@@ -68,12 +74,12 @@ def _node(role, steps):
             time.sleep(1.0)
             t0 = time.perf_counter()
             send()
-            while done[0] < steps:
-                ex.spin_once(timeout_sec=0.1)
-            print(f'{steps / (time.perf_counter() - t0):.1f}', flush=True)
+            while not end.done():       # spun as common.run_node spins the graph's nodes
+                ex.spin_until_future_complete(end, timeout_sec=0.1)
+            print(f'{steps / (end.result() - t0):.1f}', flush=True)
         else:
             i = int(role)
-            pub = node.create_publisher(TwistStamped, f'/{ROBOTS[i]}/cmd_vel', qos.STREAM)
+            pub = node.create_publisher(TwistStamped, f'/{robots[i]}/cmd_vel', qos.STREAM)
             need, have = (1 if i == 0 else 2), [0]
 
             def on_input(_):
@@ -81,13 +87,14 @@ def _node(role, steps):
                 if have[0] == need:
                     have[0] = 0
                     pub.publish(cmd)
-            node.create_subscription(Odometry, f'/{ROBOTS[i]}/odom', on_input, qos.STREAM,
+            node.create_subscription(Odometry, f'/{robots[i]}/odom', on_input, qos.STREAM,
                                      raw=True)
             if i:
-                node.create_subscription(DiagnosticArray, f'/{ROBOTS[i]}/supervision',
+                node.create_subscription(DiagnosticArray, f'/{robots[i]}/supervision',
                                          on_input, qos.STREAM, raw=True)
+            never = Future()
             while rclpy.ok():
-                ex.spin_once(timeout_sec=0.1)
+                ex.spin_until_future_complete(never, timeout_sec=0.1)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
@@ -95,17 +102,18 @@ def _node(role, steps):
         rclpy.try_shutdown()
 
 
-def floor_rate(steps=5000, domain=None):
-    """Steps/s of the floor, measured in fresh processes."""
+def floor_rate(steps=5000, domain=None, followers=2):
+    """Steps/s of the floor for `followers` followers, measured in fresh processes."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                RMW_FASTRTPS_PUBLICATION_MODE='SYNCHRONOUS')
     if domain is not None:
         env['ROS_DOMAIN_ID'] = str(domain)
     me = os.path.abspath(__file__)
-    peers = [subprocess.Popen([sys.executable, me, '--role', str(i)], env=env)
-             for i in range(len(ROBOTS))]
+    size = ['--followers', str(followers)]
+    peers = [subprocess.Popen([sys.executable, me, '--role', str(i)] + size, env=env)
+             for i in range(followers + 1)]
     try:
-        out = subprocess.run([sys.executable, me, '--role', 'hub', '--steps', str(steps)],
+        out = subprocess.run([sys.executable, me, '--role', 'hub', '--steps', str(steps)] + size,
                              env=env, capture_output=True, text=True, timeout=600)
         if out.returncode != 0:
             raise RuntimeError(f'floor hub failed: {out.stderr[-2000:]}')
@@ -124,13 +132,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--steps', type=int, default=5000)
+    ap.add_argument('--followers', type=int, default=2)
     ap.add_argument('--role', help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.followers < 1:
+        ap.error(f'--followers: expected at least 1, got {args.followers}')
     if args.role is not None:
-        return _node(args.role, args.steps)
+        return _node(args.role, args.steps, args.followers)
     os.environ.setdefault('ROS_LOG_DIR', os.path.join(
         os.path.dirname(os.path.abspath(__file__)), '..', '..', 'runs', 'bench_ros_log'))
-    print(f'messaging floor, 3 robot processes: {floor_rate(args.steps):,.0f} steps/s')
+    rate = floor_rate(args.steps, followers=args.followers)
+    print(f'messaging floor, {args.followers + 1} robot processes: {rate:,.0f} steps/s')
 
 
 if __name__ == '__main__':
