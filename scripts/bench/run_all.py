@@ -12,8 +12,8 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
               synchronous publication); 'procs-nodes': one process per node
               (--layout nodes); 'procs-single': FORMATION_EXECUTOR=single; 'procs-async':
               Fast DDS's asynchronous default), steps/s
-  floor       (once) the same messages per step between a hub and three robot processes
-              with no work at all (bench_floor.py): the most procs could reach here
+  floor       the same messages per step between a hub and a process per robot with no
+              work at all (bench_floor.py): the most procs could reach here
 and, for every size, the realtime graph at 100 Hz with the recorder (one process per robot
 and the world): latency from a follower's odometry to the command it causes (p50, p99, max)
 and the sim's missed periods (a period more than 1.5x late).
@@ -160,7 +160,6 @@ def main():
     tmp = tempfile.mkdtemp(prefix='bench_')
     print(f'formation_ros benchmarks, {datetime.now():%Y-%m-%d %H:%M}, {platform.node()}, '
           f'{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}')
-    floor = None if args.skip_procs else floor_rate(5000, next_domain())
     rows = []
     for n in sizes:
         path = scenario_file(n, tmp)
@@ -178,6 +177,7 @@ def main():
             row['procs-single'] = sim_log_rate(procs_rate(path, dt, steps, events=False))
             row['procs-async'] = sim_log_rate(procs_rate(path, dt, steps,
                                                          publication='ASYNCHRONOUS'))
+            row['floor'] = floor_rate(5000 if n <= 6 else 2000, next_domain(), followers=n)
         rows.append(row)
         print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
                                                for k, v in row.items()}, flush=True)
@@ -197,12 +197,14 @@ def main():
               + f' | {growth:.2f} |')
     print('\n(cost per step vs pairs: (cost per step / cost of the first row) divided by '
           '(pairs / pairs of the first row); <= 1 means growing no faster than the pairs)')
-    if floor is not None:
-        paper = rows[0]
-        print(f"\nmessaging floor (3 robot processes, no work): {floor:,.0f} steps/s; "
-              f"{paper['followers']} followers: procs {paper['procs'] / floor:.2f} of it, "
-              f"procs-nodes {paper['procs-nodes'] / floor:.2f}, inproc "
-              f"{paper['inproc'] / floor:.2f}")
+    if not args.skip_procs:
+        print('\nmessaging floor (a process per robot exchanging the same messages with no '
+              'work), and the graph against it\n')
+        print('| followers | floor steps/s | procs / floor | procs-nodes / floor |')
+        print('| --- | --- | --- | --- |')
+        for r in rows:
+            print(f"| {r['followers']} | {r['floor']:,.0f} | {r['procs'] / r['floor']:.2f} | "
+                  f"{r['procs-nodes'] / r['floor']:.2f} |")
     if args.realtime_seconds > 0:
         print(f'\nrealtime, 100 Hz, recorder on, {args.realtime_seconds:g} s each, one process '
               'per robot and the world: latency from a follower\'s odometry to the command it '
