@@ -97,6 +97,17 @@ class Graph:
                 raise TimeoutError(f'{what} not reached within {timeout} s (sim step '
                                    f'{self.sim.k} of {self.sim.steps})')
 
+    def spin_to_end(self, timeout=600.0):
+        """Spin until the sim is done, in slices the executor spins without coming back to
+        Python for every event (as a node process does, common.run_node)."""
+        deadline = time.monotonic() + timeout
+        end = self.sim.end
+        while not end.done():
+            self.executor.spin_until_future_complete(end, timeout_sec=0.1)
+            if not end.done() and time.monotonic() > deadline:
+                raise TimeoutError(f'end of the run not reached within {timeout} s (sim step '
+                                   f'{self.sim.k} of {self.sim.steps})')
+
     def spin_for(self, seconds):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -144,7 +155,7 @@ def run_in_process(params_file, overrides=(), domain_id=None, timeout=600.0, rec
         sim = g.sim
         g.spin_until(lambda: sim.started, timeout, 'graph matched')
         t_start = time.monotonic()
-        g.spin_until(lambda: sim.finished, timeout, 'end of the run')
+        g.spin_to_end(timeout)
         wall = time.monotonic() - t_start
         g.spin_for(0.2)             # let the last step's commands and events drain
         return sim, g.supervisor, wall

@@ -15,6 +15,7 @@ import time
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
@@ -49,6 +50,7 @@ class SimNode(Node):
         self.k = 0
         self.started = False
         self.finished = False
+        self.end = Future()         # done with the step count when the run is (spin on it)
         self.exit_code = 0
         self.rejected = 0
         self.missing = 0
@@ -171,6 +173,7 @@ class SimNode(Node):
 
     def finish(self):
         self.finished = True
+        self.end.set_result(self.k)
         self.get_logger().info(
             f'done: {self.k} steps, t = {self.k * self.dt:g} s, '
             f'{self.rejected} rejected and {self.missing} missing commands')

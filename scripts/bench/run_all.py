@@ -79,7 +79,7 @@ def inproc_rate(path, dt, steps, executor, world=True):
         sim = g.sim
         g.spin_until(lambda: sim.started, 120, 'start')
         t0 = time.perf_counter()
-        g.spin_until(lambda: sim.finished, 1200, 'end')
+        g.spin_to_end(1200)
         return sim.k / (time.perf_counter() - t0)
 
 
