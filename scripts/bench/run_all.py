@@ -11,15 +11,17 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
               and supervisor) as scripts/run_graph.sh starts it (EventsExecutor, Fast DDS
               synchronous publication); 'procs-nodes': one process per node
               (--layout nodes); 'procs-single': FORMATION_EXECUTOR=single; 'procs-async':
-              Fast DDS's asynchronous default), steps/s
+              Fast DDS's asynchronous default), steps/s; procs is the median of --repeats
+              runs (the VM's speed drifts within minutes)
   floor       the same messages per step between a hub and a process per robot with no
-              work at all (bench_floor.py): the most procs could reach here
+              work at all (bench_floor.py): the most procs could reach here; the median of
+              --repeats runs, interleaved with procs'
 and, for every size, the realtime graph at 100 Hz with the recorder (one process per robot
 and the world): latency from a follower's odometry to the command it causes (p50, p99, max)
 and the sim's missed periods (a period more than 1.5x late).
 
 Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 2000]
-                                [--realtime-seconds 60] [--skip-procs]
+                                [--realtime-seconds 60] [--skip-procs] [--repeats 3]
 Run it on an otherwise idle machine; it prints the machine it ran on.
 """
 
@@ -27,6 +29,7 @@ import argparse
 import os
 import platform
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -155,6 +158,8 @@ def main():
     ap.add_argument('--graph-steps', type=int, default=2000)
     ap.add_argument('--realtime-seconds', type=float, default=60.0)
     ap.add_argument('--skip-procs', action='store_true')
+    ap.add_argument('--repeats', type=int, default=3,
+                    help='runs of procs and of the floor per size (their median is reported)')
     args = ap.parse_args()
     sizes = [int(x) for x in args.sizes.split(',')]
     tmp = tempfile.mkdtemp(prefix='bench_')
@@ -172,15 +177,22 @@ def main():
                                             world=False)}
         if not args.skip_procs:
             steps = args.graph_steps
-            row['procs'] = sim_log_rate(procs_rate(path, dt, steps))
+            # the VM's speed drifts by tens of percent within minutes: the target's measure
+            # and the floor are the median of --repeats runs, interleaved
+            procs, floor = [], []
+            for _ in range(args.repeats):
+                procs.append(sim_log_rate(procs_rate(path, dt, steps)))
+                floor.append(floor_rate(5000 if n <= 6 else 2000, next_domain(), followers=n))
+            row['procs'], row['floor'] = statistics.median(procs), statistics.median(floor)
+            row['procs runs'], row['floor runs'] = procs, floor
             row['procs-nodes'] = sim_log_rate(procs_rate(path, dt, steps, layout='nodes'))
             row['procs-single'] = sim_log_rate(procs_rate(path, dt, steps, events=False))
             row['procs-async'] = sim_log_rate(procs_rate(path, dt, steps,
                                                          publication='ASYNCHRONOUS'))
-            row['floor'] = floor_rate(5000 if n <= 6 else 2000, next_domain(), followers=n)
         rows.append(row)
-        print('  measured', n, 'followers:', {k: round(v, 1) if isinstance(v, float) else v
-                                               for k, v in row.items()}, flush=True)
+        print('  measured', n, 'followers:', {
+            k: round(v, 1) if isinstance(v, float) else [round(x) for x in v]
+            if isinstance(v, list) else v for k, v in row.items()}, flush=True)
     keys = [k for k in ('runner', 'inproc', 'inproc-dds', 'inproc-single', 'procs',
                         'procs-nodes', 'procs-single', 'procs-async') if k in rows[0]]
     print()
@@ -200,10 +212,16 @@ def main():
     if not args.skip_procs:
         print('\nmessaging floor (a process per robot exchanging the same messages with no '
               'work), and the graph against it\n')
-        print('| followers | floor steps/s | procs / floor | procs-nodes / floor |')
-        print('| --- | --- | --- | --- |')
+        print(f'(procs and floor: the median of {args.repeats} runs each, interleaved; the runs '
+              'in brackets)\n')
+        print('| followers | procs steps/s | floor steps/s | procs / floor | '
+              'procs-nodes / floor |')
+        print('| --- | --- | --- | --- | --- |')
         for r in rows:
-            print(f"| {r['followers']} | {r['floor']:,.0f} | {r['procs'] / r['floor']:.2f} | "
+            runs = ', '.join(f'{x:,.0f}' for x in r['procs runs'])
+            fruns = ', '.join(f'{x:,.0f}' for x in r['floor runs'])
+            print(f"| {r['followers']} | {r['procs']:,.0f} ({runs}) | {r['floor']:,.0f} "
+                  f"({fruns}) | {r['procs'] / r['floor']:.2f} | "
                   f"{r['procs-nodes'] / r['floor']:.2f} |")
     if args.realtime_seconds > 0:
         print(f'\nrealtime, 100 Hz, recorder on, {args.realtime_seconds:g} s each, one process '
