@@ -1,5 +1,6 @@
 """What every node's main() does: init, spin in bounded slices, stop cleanly."""
 
+import gc
 import os
 import sys
 
@@ -49,6 +50,9 @@ def run_node(factory, args=None, name='node'):
         executor = make_executor(default='events')
         for node in nodes:
             executor.add_node(node)
+        # what exists now lives as long as the process: out of the cyclic collector's way
+        # (its full collections would walk it all, a pause of milliseconds in a step)
+        gc.freeze()
         # spin in slices of 0.1 s on a future that never completes: the executor handles
         # every event of a slice without coming back to Python (x1.15-1.2 steps/s over a
         # spin_once per event in scripts/bench/bench_floor.py); a finished node ends the
