@@ -6,6 +6,7 @@ import re
 import subprocess
 
 import pytest
+import rclpy
 
 from formation_ros.core.scenario import load_scenario
 from formation_ros.graph import Graph, run_in_process
@@ -134,3 +135,23 @@ def test_world_sends_each_follower_its_supervision_right_after_its_odometry():
                                                    len(step))]
     assert len(steps) >= 15
     assert all(s == step for s in steps)
+
+
+def test_safety_markers_are_built_only_while_someone_subscribes(monkeypatch):
+    from visualization_msgs.msg import MarkerArray
+
+    from formation_ros.nodes import qos, supervisor
+    from formation_ros.nodes.topics import MARKERS_TOPIC
+    built = []
+    real = supervisor.safety_markers
+    monkeypatch.setattr(supervisor, 'safety_markers', lambda *a: built.append(a) or real(*a))
+    path = config_path('paper_outside')
+    with Graph(path, [('dt', 0.01), ('duration', 2.0)], fresh_domain(), world=True) as g:
+        g.spin_until(lambda: g.sim.k >= 50, 60, 'step 50')
+        assert built == []              # 0.5 s of sim time, marker_period 0.1 s: nobody asked
+        got = []
+        viewer = g.start(rclpy.create_node('viewer', context=g.ctx))
+        viewer.create_subscription(MarkerArray, MARKERS_TOPIC, got.append, qos.LATCHED)
+        g.spin_to_end(60)
+        g.spin_for(0.2)
+    assert len(built) >= 5 and got

@@ -195,7 +195,10 @@ class SupervisorNode(Node):
         period = self.cfg['marker_period']
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
-            self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
+            # built only while someone listens (a recorder, RViz, Foxglove): 4.3 ms a message
+            # for the paper's scenario, on the step's critical path (docs/performance.md)
+            if self.marker_pub.get_subscription_count() > 0:
+                self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
             self.distance_pub.publish(distances_message(links))
 
     def release_supervision(self, robot):
