@@ -3,7 +3,8 @@
 step as a scenario with N followers (the paper's: 2), with no work at all.
 
 A hub process (the world's place) publishes each step an Odometry to each of the N + 1 robot
-processes and a DiagnosticArray to the N followers (their supervision); each robot answers
+processes, then a DiagnosticArray to each of the N followers (their supervision; the world
+sends a follower's right after its odometry instead); each robot answers
 with a TwistStamped once it has its inputs (the reference: its odometry; a follower: both);
 the hub waits for the N + 1 answers. Raw CDR, the EventsExecutor spun in slices, Fast DDS
 synchronous publication, as scripts/run_graph.sh runs the graph. The graph can never be
