@@ -80,3 +80,24 @@ def make_odometry(robot, ns, pose, v, omega):
     msg.twist.twist.linear.x = float(v)
     msg.twist.twist.angular.z = float(omega)
     return msg
+
+
+def make_marker_array(ns, frame, markers):
+    """A visualization_msgs/MarkerArray built from cdr.MarkerData with rclpy's message
+    objects: the codec test's independent reference."""
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker, MarkerArray
+    out = MarkerArray()
+    for d in markers:
+        m = Marker()
+        set_stamp(m.header.stamp, ns)
+        m.header.frame_id = frame
+        m.ns, m.id, m.type, m.action = d.namespace, d.id, d.type, d.action
+        p, o = m.pose.position, m.pose.orientation
+        p.x, p.y, p.z = map(float, d.position)
+        o.x, o.y, o.z, o.w = map(float, d.orientation)
+        m.scale.x, m.scale.y, m.scale.z = map(float, d.scale)
+        m.color.r, m.color.g, m.color.b, m.color.a = map(float, d.color)
+        m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in d.points]
+        out.markers.append(m)
+    return out

@@ -1,4 +1,4 @@
-"""The raw Odometry codec against rclpy's own serialization."""
+"""The raw CDR codecs against rclpy's own serialization."""
 
 import math
 
@@ -6,9 +6,9 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 
-from formation_ros.nodes.cdr import OdometryWriter, decode
+from formation_ros.nodes.cdr import MarkerData, OdometryWriter, decode, encode_marker_array
 
-from ros_helpers import make_odometry
+from ros_helpers import make_marker_array, make_odometry
 
 
 @pytest.mark.parametrize('robot', ['r', 'ref', 'reference', 'follower1', 'follower12', 'a' * 37])
@@ -122,3 +122,66 @@ def test_diagnostic_array_decode_memo_notices_any_change():
     for st in (a, a, b, a, c, d, a):
         assert decode_diagnostic_array(encode_diagnostic_array(9, [st, heard]), memo=1) == \
             (9, '', [st, heard])
+
+
+_MARKERS = [
+    MarkerData('communication_range', 0, 4, 0, (1.0, -2.0, 0.0), (0.0, 0.0, 0.0, 1.0),
+               (0.08, 0.08, 0.08), (0.8, 0.1, 0.1, 0.6),
+               ((1.0, 2.0, 0.0), (3.5, -4.25, 1e-9), (-1e6, 0.0, 0.0))),
+    MarkerData('target_P_x', 7, 2, 2),                                   # a DELETE, no points
+    MarkerData('singular_line', 3, 5, 0, (0.25, 0.5, 0.0), points=((1.5, 2.5, 0.0),)),
+]
+
+
+@pytest.mark.parametrize('frame', ['', 'w', 'world', 'a_longer_frame'])
+@pytest.mark.parametrize('count', [0, 1, 2, 3])
+@pytest.mark.parametrize('order', [1, -1])
+def test_marker_array_equals_rclpy(frame, count, order):
+    from visualization_msgs.msg import MarkerArray
+    markers = _MARKERS[::order][:count]
+    ours = encode_marker_array(12_345_678_901, frame, markers)
+    theirs = serialize_message(make_marker_array(12_345_678_901, frame, markers))
+    assert len(ours) == len(theirs)
+    assert deserialize_message(ours, MarkerArray) == deserialize_message(theirs, MarkerArray)
+
+
+def test_safety_markers_draw_the_geometry_of_a_switch():
+    """paper_inside switches at t = 0: the yielding robot's singular line, P_x and area are
+    drawn, the others' deleted; the rings are D and D + d about each robot, R_bar about the
+    reference."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from formation_ros.core.scenario import load_scenario
+    from formation_ros.core.switching import SwitchingLogic
+    from formation_ros.nodes.markers import safety_markers
+
+    from conftest import config_path
+    sc = load_scenario(config_path('paper_inside'))
+    poses = {rb.name: tuple(rb.pose) for rb in sc.robots}
+    logic = SwitchingLogic(sc)
+    logic.update(0.0, poses)
+    yielding = [n for n, asg in logic.modes.items() if asg is not None]
+    assert len(yielding) == 1
+    msg = deserialize_message(safety_markers(0, sc, poses, logic.modes), MarkerArray)
+    by = {(m.ns, m.id): m for m in msg.markers}
+    assert len(by) == len(msg.markers) == 1 + 5 * len(sc.robots)
+
+    def radius(m, x, y):
+        return {round(math.hypot(p.x - x, p.y - y), 9) for p in m.points}
+    ref = poses[sc.reference.name]
+    assert radius(by['communication_range', 0], ref[0], ref[1]) == {round(sc.R_bar, 9)}
+    for i, rb in enumerate(sc.robots):
+        x, y, _ = rb.pose
+        assert radius(by['body_D', i], x, y) == {round(sc.D, 9)}
+        assert radius(by['clearance_D_plus_d', i], x, y) == {round(sc.D + sc.d, 9)}
+        drawn = rb.name in yielding
+        for kind in ('singular_line', 'target_P_x', 'accessible_area'):
+            m = by[kind, i]
+            assert m.header.frame_id == 'world'
+            assert m.action == (Marker.ADD if drawn else Marker.DELETE)
+        if drawn:
+            asg = logic.modes[rb.name]
+            px = by['target_P_x', i].pose.position
+            assert (px.x, px.y) == pytest.approx(tuple(asg.target))
+            assert len(by['singular_line', i].points) == 2
+            assert len(by['accessible_area', i].points) >= 3

@@ -268,3 +268,91 @@ def decode_diagnostic_array(data, memo=0):
     except (struct.error, IndexError) as exc:
         raise ValueError(f'diagnostics: truncated message ({exc})') from None
     return sec * 1_000_000_000 + nsec, frame, statuses
+
+
+# ---------------------------------------------------------------- markers
+
+class MarkerData(typing.NamedTuple):
+    """The fields of a visualization_msgs/Marker the safety geometry sets (the others are
+    written as rclpy's defaults: no lifetime, colors, texture, text or mesh)."""
+
+    namespace: str
+    id: int
+    type: int
+    action: int
+    position: tuple = (0.0, 0.0, 0.0)
+    orientation: tuple = (0.0, 0.0, 0.0, 1.0)
+    scale: tuple = (0.0, 0.0, 0.0)
+    color: tuple = (0.0, 0.0, 0.0, 0.0)          # r g b a
+    points: tuple = ()                           # ((x, y, z), ...)
+
+
+_I3 = struct.Struct('<3i')
+_D3 = struct.Struct('<3d')
+_D7 = struct.Struct('<7d')
+_F4 = struct.Struct('<4f')
+
+
+class _Writer:
+    """CDR bytes built left to right, aligned relative to the payload (after 4 bytes)."""
+
+    def __init__(self):
+        self.parts = [_LE + b'\x00\x00']
+        self.size = 4
+
+    def pad(self, n):
+        gap = -(self.size - 4) % n
+        if gap:
+            self.parts.append(b'\x00' * gap)
+            self.size += gap
+
+    def raw(self, data, align=1):
+        self.pad(align)
+        self.parts.append(data)
+        self.size += len(data)
+
+    def string(self, text):
+        self.raw(_cdr_string(text), 4)
+
+    def bytes(self):
+        return b''.join(self.parts)
+
+
+def encode_marker_array(ns, frame_id, markers):
+    """Serialized visualization_msgs/MarkerArray of ``markers`` (MarkerData), each stamped
+    ``ns`` in ``frame_id``: what rclpy writes for the same message (test_cdr.py) at a
+    fraction of the cost (rclpy converts every Point object one by one)."""
+    w = _Writer()
+    stamp = _STAMP.pack(*divmod(int(ns), 1_000_000_000))
+    frame = _cdr_string(frame_id)
+    w.raw(_U32.pack(len(markers)), 4)
+    for m in markers:
+        w.raw(stamp, 4)
+        w.raw(frame, 4)
+        w.string(m.namespace)
+        w.raw(_I3.pack(m.id, m.type, m.action), 4)
+        w.raw(_D7.pack(*m.position, *m.orientation), 8)
+        w.raw(_D3.pack(*m.scale), 8)
+        w.raw(_F4.pack(*m.color), 4)
+        w.raw(_STAMP.pack(0, 0), 4)              # lifetime
+        w.raw(b'\x00')                           # frame_locked
+        w.raw(_U32.pack(len(m.points)), 4)
+        if m.points:
+            w.pad(8)
+            w.raw(struct.pack(f'<{3 * len(m.points)}d', *(c for p in m.points for c in p)))
+        # colors [], texture_resource '', texture (stamp 0, frame '', format '', data []),
+        # uv_coordinates [], text '', mesh_resource '', mesh_file ('', []), and
+        # mesh_use_embedded_materials false: all 4-aligned after the uint32 above
+        w.raw(_U32.pack(0), 4)
+        w.string('')
+        w.raw(_STAMP.pack(0, 0), 4)
+        w.string('')
+        w.string('')
+        w.raw(_U32.pack(0), 4)
+        w.raw(_U32.pack(0), 4)
+        w.string('')
+        w.string('')
+        w.string('')
+        w.raw(_U32.pack(0), 4)
+        w.raw(b'\x00')
+    return w.bytes()
