@@ -1,5 +1,6 @@
 """Standard messages as CDR bytes, without building message objects: nav_msgs/Odometry,
-geometry_msgs/TwistStamped and diagnostic_msgs/DiagnosticArray.
+geometry_msgs/TwistStamped, diagnostic_msgs/DiagnosticArray and (written only)
+visualization_msgs/MarkerArray.
 
 A node of the graph takes and gives about ten Odometry messages per step; rclpy builds ~15
 nested Python objects for each one it takes (scripts/bench: a raw round trip is 2.5x faster).
@@ -10,7 +11,8 @@ the payload after the 4-byte encapsulation header) and is tested against rclpy's
 serialization both ways (test_cdr.py; padding bytes are unspecified in CDR, so the
 tests compare messages, not bytes). Commands (TwistStamped) travel the same way, and so
 does the supervision each follower gets every step (DiagnosticArray: building and taking it
-as objects cost more than everything else the supervisor did in a step).
+as objects cost more than everything else the supervisor did in a step), and the safety
+markers (rclpy took 4.3 ms for the paper scenario's MarkerArray, converting Point by Point).
 """
 
 import struct
