@@ -17,10 +17,9 @@ COLORS = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15,
           (0.58, 0.4, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5)]
 
 
-def _marker(mid, namespace, kind, rgb, alpha=1.0, width=0.08, points=(), position=None,
-            action=Marker.ADD):
-    return MarkerData(namespace, mid, kind, action,
-                      position=(0.0, 0.0, 0.0) if position is None else position,
+def _marker(mid, namespace, kind, rgb, alpha=1.0, width=0.08, points=(),
+            position=(0.0, 0.0, 0.0), action=Marker.ADD):
+    return MarkerData(namespace, mid, kind, action, position=position,
                       scale=(width, width, width), color=(*rgb, alpha), points=points)
 
 
