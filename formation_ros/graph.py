@@ -89,24 +89,24 @@ class Graph:
     def node(self, robot):
         return next(n for n in self.nodes if getattr(n, 'robot', None) == robot)
 
-    def spin_until(self, predicate, timeout=60.0, what='condition'):
+    def spin_until(self, predicate, timeout=60.0, what='condition', future=None):
+        """Spin until ``predicate()`` holds: an event at a time, or, given the ``future``
+        the predicate waits for, in slices the executor spins without coming back to Python
+        for every event (as a node process does, common.run_node)."""
         deadline = time.monotonic() + timeout
         while not predicate():
-            self.executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > deadline:
+            if future is None:
+                self.executor.spin_once(timeout_sec=0.05)
+            else:
+                self.executor.spin_until_future_complete(future, timeout_sec=0.1)
+            if not predicate() and time.monotonic() > deadline:
                 raise TimeoutError(f'{what} not reached within {timeout} s (sim step '
                                    f'{self.sim.k} of {self.sim.steps})')
 
     def spin_to_end(self, timeout=600.0):
-        """Spin until the sim is done, in slices the executor spins without coming back to
-        Python for every event (as a node process does, common.run_node)."""
-        deadline = time.monotonic() + timeout
+        """Spin until the sim is done (its ``end`` future), in slices."""
         end = self.sim.end
-        while not end.done():
-            self.executor.spin_until_future_complete(end, timeout_sec=0.1)
-            if not end.done() and time.monotonic() > deadline:
-                raise TimeoutError(f'end of the run not reached within {timeout} s (sim step '
-                                   f'{self.sim.k} of {self.sim.steps})')
+        self.spin_until(end.done, timeout, 'end of the run', future=end)
 
     def spin_for(self, seconds):
         end = time.monotonic() + seconds

@@ -49,7 +49,6 @@ class SimNode(Node):
         self.steps = int(round(sc.duration / self.dt))
         self.k = 0
         self.started = False
-        self.finished = False
         self.end = Future()         # done with the step count when the run is (spin on it)
         self.exit_code = 0
         self.rejected = 0
@@ -171,8 +170,11 @@ class SimNode(Node):
         if self.k >= self.steps:
             self.finish()
 
+    @property
+    def finished(self):
+        return self.end.done()
+
     def finish(self):
-        self.finished = True
         self.end.set_result(self.k)
         self.get_logger().info(
             f'done: {self.k} steps, t = {self.k * self.dt:g} s, '
