@@ -155,3 +155,55 @@ def test_safety_markers_are_built_only_while_someone_subscribes(monkeypatch):
         g.spin_to_end(60)
         g.spin_for(0.2)
     assert len(built) >= 5 and got
+
+
+def test_lockstep_recovers_lost_messages_by_republishing_the_step():
+    """The graph reads its streams best effort (qos.STREAM_READER): a message lost on the way
+    (odometry, a supervision, a command; dropped here on purpose) holds its step until the sim
+    re-publishes it, and the run still equals the offline runner."""
+    path = config_path('paper_outside')
+    over = [('dt', 0.01), ('duration', 0.3)]
+    with Graph(path, over + [('resend_period', 0.05)], fresh_domain(), world=True) as g:
+        lost = []
+
+        def lose(pub, what, nth):
+            publish, calls = pub.publish, [0]
+
+            def once_lost(data):
+                calls[0] += 1
+                if calls[0] == nth:
+                    lost.append(what)
+                    return
+                publish(data)
+            pub.publish = once_lost
+        lose(g.sim.odom_pub['follower1'], 'odometry', 5)
+        lose(g.supervisor.supervision_pub['follower2'], 'supervision', 10)
+        lose(g.node('follower1').cmd_pub, 'command', 15)
+        lose(g.node('reference').cmd_pub, 'reference command', 20)
+        sim = g.sim
+        g.spin_to_end(60)
+    assert lost == ['odometry', 'supervision', 'command', 'reference command']
+    assert sim.resent >= 4 and sim.missing == 0
+    offline = run_scenario(load_scenario(path, over))
+    for name, pose in sim.pose.items():
+        assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
+                                         abs=1e-9)
+
+
+def test_graph_reads_best_effort_and_reliable_streams_alike():
+    """A robot base may publish odometry best effort (sensor data QoS) or reliable, a teleop
+    or a test either way: the graph's readers match both."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Odometry
+
+    path = config_path('paper_outside')
+    with Graph(path, [('dt', 0.01), ('duration', 1.0)], fresh_domain()) as g:
+        other = g.start(rclpy.create_node('base', context=g.ctx))
+        pubs = [other.create_publisher(kind, topic, QoSProfile(depth=10, reliability=rel))
+                for rel in (ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE)
+                for kind, topic in ((Odometry, '/follower1/odom'),
+                                    (TwistStamped, '/follower1/cmd_vel'))]
+        # each odom: the follower and the supervisor; each cmd_vel: the sim
+        g.spin_until(lambda: [p.get_subscription_count() for p in pubs] == [2, 1, 2, 1], 20,
+                     'every publisher matched')

@@ -47,8 +47,8 @@ class FollowerNode(RobotNode):
         self.last_supervision = None
         self.done = None            # (ns, (v, w)) of the last step computed
         self.event_pub = self.create_publisher(DiagnosticArray, 'events', qos.EVENTS)
-        self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision, qos.STREAM,
-                                 raw=True)
+        self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision,
+                                 qos.STREAM_READER, raw=True)
         if not self.lockstep:
             self.create_timer(period, self.on_watchdog)
 

@@ -30,7 +30,8 @@ class ReferenceNode(RobotNode):
         if self.sc.mode == 'realtime':
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         if self.cfg['source'] == 'teleop':
-            self.create_subscription(Twist, self.cfg['teleop_topic'], self.on_teleop, qos.STREAM)
+            self.create_subscription(Twist, self.cfg['teleop_topic'], self.on_teleop,
+                                     qos.STREAM_READER)
 
     def on_teleop(self, msg):
         u, ok = finite_command((msg.linear.x, msg.angular.z))

@@ -32,7 +32,7 @@ class RobotNode(Node):
                                              'cmd_vel', qos.STREAM)
         # raw: odometry is read straight from its CDR bytes (cdr), no message objects
         self.odom_sub = self.create_subscription(
-            Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM, raw=True)
+            Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM_READER, raw=True)
 
     def publish_cmd(self, ns, v, omega):
         if self.stamped:        # as CDR bytes from a template (cdr), no message object

@@ -53,6 +53,7 @@ class SimNode(Node):
         self.exit_code = 0
         self.rejected = 0
         self.missing = 0
+        self.resent = 0             # lockstep: steps re-published for a missing command
         self.absent = set()         # lockstep: robots given up on until they command again
         self.step_wall = None
         self.settled_at = None
@@ -64,7 +65,7 @@ class SimNode(Node):
             self.odom_pub[n] = self.create_publisher(Odometry, f'/{n}/odom', qos.STREAM)
             self.cmd_sub[n] = self.create_subscription(
                 TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
-                lambda data, n=n: self.on_cmd(n, data), qos.STREAM, raw=True)
+                lambda data, n=n: self.on_cmd(n, data), qos.STREAM_READER, raw=True)
         self.read_cmd = decode_twist_stamped if stamped else decode_twist
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
         self.in_process = []        # (ready, take, after) of readers in this process
@@ -178,7 +179,8 @@ class SimNode(Node):
         self.end.set_result(self.k)
         self.get_logger().info(
             f'done: {self.k} steps, t = {self.k * self.dt:g} s, '
-            f'{self.rejected} rejected and {self.missing} missing commands')
+            f'{self.rejected} rejected and {self.missing} missing commands, '
+            f'{self.resent} steps re-published')
 
     def on_recorder_ready(self, msg):
         self.recorder_ready = self.recorder_ready or msg.data
@@ -225,6 +227,7 @@ class SimNode(Node):
             self.absent.update(missing)
             self.advance()
         elif waited > self.cfg['resend_period']:
+            self.resent += 1
             self.publish_odometry(step_nanoseconds(self.k, self.dt))
             self.step_wall = time.monotonic() - self.cfg['resend_period'] / 2
 

@@ -102,7 +102,8 @@ class SupervisorNode(Node):
         lockstep = self.sc.mode == 'lockstep'
         if not self.in_process_odometry:
             self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom',
-                                                       self.take_odometry, qos.STREAM, raw=True)
+                                                       self.take_odometry, qos.STREAM_READER,
+                                                       raw=True)
                               for n in self.names]
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)

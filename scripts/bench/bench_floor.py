@@ -7,7 +7,8 @@ processes, then a DiagnosticArray to each of the N followers (their supervision;
 sends a follower's right after its odometry instead); each robot answers
 with a TwistStamped once it has its inputs (the reference: its odometry; a follower: both);
 the hub waits for the N + 1 answers. Raw CDR, the EventsExecutor spun in slices, Fast DDS
-synchronous publication, as scripts/run_graph.sh runs the graph. The graph can never be
+synchronous publication, reliable writers and best-effort readers (qos), as
+scripts/run_graph.sh runs the graph. The graph can never be
 faster than this; run_all.py reports the graph's steps/s against it.
 
 Usage: scripts/bench/bench_floor.py [--steps 5000] [--followers 2]
@@ -64,7 +65,8 @@ def _node(role, steps, followers):
                     else:
                         end.set_result(time.perf_counter())
             subs = [node.create_subscription(TwistStamped, f'/{n}/cmd_vel',
-                                             lambda d, i=i: on_cmd(i), qos.STREAM, raw=True)
+                                             lambda d, i=i: on_cmd(i), qos.STREAM_READER,
+                                             raw=True)
                     for i, n in enumerate(robots)]
             deadline = time.monotonic() + 60
             while not (all(p.get_subscription_count() for p in op + sp)
@@ -88,11 +90,11 @@ def _node(role, steps, followers):
                 if have[0] == need:
                     have[0] = 0
                     pub.publish(cmd)
-            node.create_subscription(Odometry, f'/{robots[i]}/odom', on_input, qos.STREAM,
+            node.create_subscription(Odometry, f'/{robots[i]}/odom', on_input, qos.STREAM_READER,
                                      raw=True)
             if i:
                 node.create_subscription(DiagnosticArray, f'/{robots[i]}/supervision',
-                                         on_input, qos.STREAM, raw=True)
+                                         on_input, qos.STREAM_READER, raw=True)
             never = Future()
             while rclpy.ok():
                 ex.spin_until_future_complete(never, timeout_sec=0.1)
