@@ -110,26 +110,26 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
 
 
 def test_world_sends_each_follower_its_supervision_right_after_its_odometry():
-    """The world (sim and supervisor in one process) publishes a step as odometry of a robot,
-    then that robot's supervision, robot by robot: both reach a follower together."""
+    """The world (sim and supervisor in one process) publishes a step as the reference's
+    odometry (on its way while the supervisor steps), then, robot by robot, a follower's
+    odometry and its supervision: both reach a follower together."""
     path = config_path('paper_outside')
     with Graph(path, [('dt', 0.01), ('duration', 0.2)], fresh_domain(), world=True) as g:
         order = []
 
-        def logged(pub, topic):
-            publish = pub.publish
-            pub.publish = lambda data: (order.append(topic), publish(data))
+        def logged(obj, attr, what):
+            call = getattr(obj, attr)
+            setattr(obj, attr, lambda *a: (order.append(what), call(*a)))
         for n, pub in g.sim.odom_pub.items():
-            logged(pub, f'/{n}/odom')
+            logged(pub, 'publish', f'/{n}/odom')
         for n, pub in g.supervisor.supervision_pub.items():
-            logged(pub, f'/{n}/supervision')
+            logged(pub, 'publish', f'/{n}/supervision')
+        logged(g.supervisor, 'step', 'supervisor step')
         g.spin_until(lambda: g.sim.finished, 60, 'end of the run')
-    robots = [rb.name for rb in g.sc.robots]
-    step = []
-    for n in robots:
-        step.append(f'/{n}/odom')
-        if n != g.sc.reference.name:
-            step.append(f'/{n}/supervision')
+    ref = g.sc.reference.name
+    step = [f'/{ref}/odom', 'supervisor step']
+    for n in (rb.name for rb in g.sc.robots if rb.name != ref):
+        step += [f'/{n}/odom', f'/{n}/supervision']
     # step 0 goes out before the supervisor listens (odometry only); every later step whole
     steps = [order[i:i + len(step)] for i in range(order.index(step[1]) - 1, len(order),
                                                    len(step))]

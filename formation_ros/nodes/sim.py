@@ -129,27 +129,34 @@ class SimNode(Node):
         self.step_wall = time.monotonic()
 
     def publish_odometry(self, ns):
-        out = []
-        for n in self.names:
-            v, w = self.applied[n]
-            out.append((n, self.odom_writer[n].encode(ns, self.pose[n], v, w)))
+        out = [(n, self.odom_writer[n].encode(ns, self.pose[n], *self.applied[n]))
+               for n in self.names]
         readers = [r for r in self.in_process if r[0]()]   # as a subscription: none before
+        # a robot no reader sends anything after (the reference) first: it is on its way
+        # while the readers take the step
+        late = [(n, data) for n, data in out if any(n in after for _, _, after in readers)]
+        for n, data in out:
+            if not any(n in after for _, _, after in readers):
+                self.odom_pub[n].publish(data)
         for _, take, _ in readers:
             for _, data in out:
                 take(data)
-        for n, data in out:
+        for n, data in late:
             self.odom_pub[n].publish(data)
             for _, _, after in readers:
-                after(n)
+                if n in after:
+                    after[n]()
 
     def add_in_process_reader(self, ready, take, after=None):
         """A node in this process that reads every robot's odometry: handed the very bytes
         published, as rclcpp's intra-process communication would (no DDS round, no executor
-        event), all of a step's before any goes out; ``ready()`` says when it listens. It
-        stands for one of the expected_subscribers. ``after(robot)``, if given, runs right
-        after the robot's odometry is published: the supervisor sends the robot's supervision
-        there, so the two reach the robot together (one wake-up instead of two)."""
-        self.in_process.append((ready, take, after or (lambda robot: None)))
+        event), all of a step's before the odometry of a robot in ``after`` goes out;
+        ``ready()`` says when it listens. It stands for one of the expected_subscribers.
+        ``after``: {robot: callable} run right after that robot's odometry is published:
+        the supervisor sends a follower's supervision there, so the two reach the follower
+        together (one wake-up instead of two). The other robots' odometry (the
+        reference's) goes out before the reader takes the step."""
+        self.in_process.append((ready, take, dict(after or {})))
 
     def integrate(self, commands):
         for n in self.names:

@@ -10,6 +10,8 @@ lockstep. The process keeps running once the sim is done, so the supervisor's la
 stay readable, until it is shut down (SIGINT/SIGTERM), like the supervisor alone.
 """
 
+import functools
+
 from rclpy.parameter import Parameter
 
 from .common import run_node
@@ -20,10 +22,10 @@ from .supervisor import SupervisorNode
 def hand_odometry(sim, supervisor):
     """The sim hands every odometry message it publishes to the supervisor (built with
     in_process_odometry=True) in this process, and the supervisor sends each follower's
-    supervision right after that follower's odometry."""
-    sim.add_in_process_reader(lambda: supervisor.ready,
-                              lambda data: supervisor.take_odometry(data),
-                              lambda robot: supervisor.release_supervision(robot))
+    supervision right after that follower's odometry (the reference's goes out first)."""
+    sim.add_in_process_reader(
+        lambda: supervisor.ready, supervisor.take_odometry,
+        {n: functools.partial(supervisor.release_supervision, n) for n in supervisor.followers})
 
 
 def make_world():
