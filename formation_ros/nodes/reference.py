@@ -43,11 +43,12 @@ class ReferenceNode(RobotNode):
 
     def on_odom(self, msg):
         """Lockstep: one command per odometry message, stamped like it."""
-        field = odometry_problem(msg, self.get_clock().now().nanoseconds, 1.0, 0.5)
+        now = self.get_clock().now().nanoseconds
+        field = odometry_problem(msg, now, 1.0, 0.5)
         if field is not None:
             self.rejects.reject(f'/{self.robot}/odom', field)
             return
-        self.last_odom = self.get_clock().now().nanoseconds
+        self.last_odom = now
         if self.sc.mode == 'lockstep':
             self.drive(msg.ns)
 
