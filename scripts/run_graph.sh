@@ -40,6 +40,9 @@ config="$(python -c 'import sys; from formation_ros.paths import resolve_config;
 robots=($(formation robots "$config")) || exit 2
 name="$(basename "${config%.*}")"
 out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"
+if [ -e "$out/pids" ]; then   # its logs would be read as this run's (and a bag not overwritten)
+  echo "run_graph: --out: $out holds a run already; expected a new or empty folder" >&2; exit 2
+fi
 mkdir -p "$out"
 export ROS_LOG_DIR="$out/ros_log"
 

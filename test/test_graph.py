@@ -79,6 +79,20 @@ def test_shell_script_realtime_world_process_ends_cleanly(tmp_path):
         assert 'Traceback' not in (out / f'{name}.log').read_text()
 
 
+def test_shell_script_refuses_a_folder_that_holds_a_run(tmp_path):
+    """A second run into the same --out would read the first run's logs as its own."""
+    out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'pids').write_text('world 1\n')
+    (out / 'world.log').write_text('[INFO] [1.0] [sim]: done: 50 steps\n')
+    proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'),
+                           'paper_outside', '--out', str(out)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert f'--out: {out} holds a run already' in proc.stderr
+    assert (out / 'pids').read_text() == 'world 1\n'
+
+
 @pytest.mark.parametrize('world', [False, True], ids=['subscribed', 'world'])
 def test_realtime_graph_runs_on_wall_clock_timers(world):
     path = config_path('paper_outside')
