@@ -4,7 +4,8 @@
 # Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
 #                             [--out DIR] [--no-record] [--layout robots|nodes]
 #                             [-p name:=value ...]
-# Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record.
+# Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record. DIR must not hold a
+# run already (default: runs/<scenario>-<date>-<time>).
 # --layout nodes: the sim and the supervisor in processes of their own too (one per node).
 # SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
