@@ -13,6 +13,7 @@ costs more than anything else the supervisor does in a step (docs/performance.md
 """
 
 import collections
+import math
 import random
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -21,7 +22,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.collision import heard_robots, pair_distances
+from ..core.collision import heard_robots
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
@@ -52,6 +53,7 @@ class SupervisorNode(Node):
         self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime
         self.logic = SwitchingLogic(sc)
         self.names = [rb.name for rb in sc.robots]
+        self.pairs = [(a, b) for i, a in enumerate(self.names) for b in self.names[i + 1:]]
         self.ref = sc.reference.name
         self.followers = [rb.name for rb in sc.followers]
         self.finished = False
@@ -60,7 +62,7 @@ class SupervisorNode(Node):
         self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
         self.held = {}              # in-process odometry: follower -> its step's supervision
-        self.links = None
+        self.links_up = None        # the last links published: up or not, pair by pair
         self.supervision_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/supervision',
                                                          qos.STREAM) for n in self.followers}
         self.mode_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/mode', qos.LATCHED)
@@ -167,12 +169,15 @@ class SupervisorNode(Node):
         for n in self.names:
             if self.logic.modes[n] is not before[n]:
                 self.mode_pub[n].publish(make_mode(ns, n, self.logic.modes[n]))
-        dist = pair_distances(poses, self.names)
-        links = {(a, b): (dist[a, b] <= sc.R_bar, dist[a, b])
-                 for i, a in enumerate(self.names) for b in self.names[i + 1:]}
-        if self.links is None or any(links[k][0] != self.links[k][0] for k in links):
-            self.links_pub.publish(make_links(ns, links))
-        self.links = links
+        # every pair's distance (eq. 4) in a list, the links up in a tuple; a dict of the
+        # pairs only when it is published (at 24 followers 77 us a step instead of 239)
+        hypot = math.hypot
+        rho = [hypot(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1])
+               for a, b in self.pairs]
+        up = tuple(r <= sc.R_bar for r in rho)
+        if up != self.links_up:
+            self.links_pub.publish(make_links(ns, self.links(up, rho)))
+        self.links_up = up
         delayed = self.delayed(ns, heard)
         sent = []
         drop = self.cfg['relay_drop_rate']
@@ -180,7 +185,8 @@ class SupervisorNode(Node):
             asg = self.logic.modes[n]
             heard, dropped = [], []
             for other in heard_robots(self.ref, asg):
-                if dist[n, other] > sc.R_bar or delayed[other] is None or \
+                if hypot(poses[n][0] - poses[other][0], poses[n][1] - poses[other][1]) > \
+                        sc.R_bar or delayed[other] is None or \
                         (drop > 0 and self.rng.random() < drop):
                     dropped.append(other)
                 else:
@@ -200,7 +206,11 @@ class SupervisorNode(Node):
             # for the paper's scenario, on the step's critical path (docs/performance.md)
             if self.marker_pub.get_subscription_count() > 0:
                 self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
-            self.distance_pub.publish(distances_message(links))
+            self.distance_pub.publish(distances_message(self.links(up, rho)))
+
+    def links(self, up, rho):
+        """{(a, b): (up, distance)} of every pair in the scenario's robot order."""
+        return dict(zip(self.pairs, zip(up, rho)))
 
     def release_supervision(self, robot):
         """In-process odometry: send the robot's held supervision (the sim has just published
