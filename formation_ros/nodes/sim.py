@@ -132,20 +132,20 @@ class SimNode(Node):
         out = [(n, self.odom_writer[n].encode(ns, self.pose[n], *self.applied[n]))
                for n in self.names]
         readers = [r for r in self.in_process if r[0]()]   # as a subscription: none before
-        # a robot no reader sends anything after (the reference) first: it is on its way
-        # while the readers take the step
-        late = [(n, data) for n, data in out if any(n in after for _, _, after in readers)]
+        followed = set().union(*(after for _, _, after in readers))
+        # a robot nothing follows (the reference) first: on its way while the readers step
         for n, data in out:
-            if not any(n in after for _, _, after in readers):
+            if n not in followed:
                 self.odom_pub[n].publish(data)
         for _, take, _ in readers:
             for _, data in out:
                 take(data)
-        for n, data in late:
-            self.odom_pub[n].publish(data)
-            for _, _, after in readers:
-                if n in after:
-                    after[n]()
+        for n, data in out:
+            if n in followed:
+                self.odom_pub[n].publish(data)
+                for _, _, after in readers:
+                    if n in after:
+                        after[n]()
 
     def add_in_process_reader(self, ready, take, after=None):
         """A node in this process that reads every robot's odometry: handed the very bytes
