@@ -29,15 +29,23 @@ def in_contact(p_i, p_j, D):
     return robot_distance(p_i, p_j) <= 2.0 * D
 
 
+def robot_pairs(names):
+    """Every pair (a, b) of ``names`` once, a before b in their order."""
+    return [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+
+
+def pair_distance_list(poses, pairs):
+    """rho_ij (eq. 4) of each (i, j) of ``pairs``, a list in their order."""
+    hypot = math.hypot
+    return [hypot(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) for a, b in pairs]
+
+
 def pair_distances(poses, names):
     """rho_ij (eq. 4) of every pair, both orders as keys: {(a, b): rho, (b, a): rho}."""
+    pairs = robot_pairs(names)
     out = {}
-    hypot = math.hypot
-    for i, a in enumerate(names):
-        pa = poses[a]
-        for b in names[i + 1:]:
-            pb = poses[b]
-            out[a, b] = out[b, a] = hypot(pa[0] - pb[0], pa[1] - pb[1])
+    for (a, b), rho in zip(pairs, pair_distance_list(poses, pairs)):
+        out[a, b] = out[b, a] = rho
     return out
 
 

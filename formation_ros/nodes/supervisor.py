@@ -13,7 +13,6 @@ costs more than anything else the supervisor does in a step (docs/performance.md
 """
 
 import collections
-import math
 import random
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -22,7 +21,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from ..core.collision import heard_robots
+from ..core.collision import heard_robots, pair_distance_list, robot_distance, robot_pairs
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
@@ -53,7 +52,7 @@ class SupervisorNode(Node):
         self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime
         self.logic = SwitchingLogic(sc)
         self.names = [rb.name for rb in sc.robots]
-        self.pairs = [(a, b) for i, a in enumerate(self.names) for b in self.names[i + 1:]]
+        self.pairs = robot_pairs(self.names)
         self.ref = sc.reference.name
         self.followers = [rb.name for rb in sc.followers]
         self.finished = False
@@ -169,11 +168,9 @@ class SupervisorNode(Node):
         for n in self.names:
             if self.logic.modes[n] is not before[n]:
                 self.mode_pub[n].publish(make_mode(ns, n, self.logic.modes[n]))
-        # every pair's distance (eq. 4) in a list, the links up in a tuple; a dict of the
-        # pairs only when it is published (at 24 followers 77 us a step instead of 239)
-        hypot = math.hypot
-        rho = [hypot(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1])
-               for a, b in self.pairs]
+        # every pair's distance in a list, the links up in a tuple; a dict of the pairs only
+        # when it is published (at 24 followers 77 us a step instead of 239)
+        rho = pair_distance_list(poses, self.pairs)
         up = tuple(r <= sc.R_bar for r in rho)
         if up != self.links_up:
             self.links_pub.publish(make_links(ns, self.links(up, rho)))
@@ -185,8 +182,8 @@ class SupervisorNode(Node):
             asg = self.logic.modes[n]
             heard, dropped = [], []
             for other in heard_robots(self.ref, asg):
-                if hypot(poses[n][0] - poses[other][0], poses[n][1] - poses[other][1]) > \
-                        sc.R_bar or delayed[other] is None or \
+                if robot_distance(poses[n], poses[other]) > sc.R_bar or \
+                        delayed[other] is None or \
                         (drop > 0 and self.rng.random() < drop):
                     dropped.append(other)
                 else:
