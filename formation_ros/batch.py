@@ -1,24 +1,27 @@
-"""`formation batch CONFIG --samples N --seed S`: many initial conditions, run in parallel
-with the offline runner, tabulated and summarized.
+"""`formation batch CONFIG --samples N --seed S`: many initial conditions of one scenario,
+run by the compiled engine in chunks on a Dask cluster (a local one by default,
+``--scheduler ADDRESS`` for one on other machines), tabulated and summarized.
 
 Each sample moves every follower's initial pose uniformly within +-spread_xy (m) and
 +-spread_theta (rad) of the scenario's; a draw the scenario's checks refuse (a start in
 contact, outside R_bar, ...) is drawn again. The spreads come from the file's ``/batch:``
 entry (``ros__parameters: {spread_xy: 3.0, spread_theta: 0.5}``) or the command line.
+A sample's result depends only on its start: any chunking, any cluster gives the same rows.
 """
 
+import contextlib
 import csv
 import json
+import math
 import os
 import random
-from concurrent.futures import ProcessPoolExecutor
 
 import yaml
 
 from .core.scenario import ScenarioError, read_parameter_file, scenario_from_parameters
-from .runner import run_scenario
 
 FORMATION_TOLERANCE = 0.05
+CONFIDENCE = 0.95
 
 
 def batch_settings(path):
@@ -55,9 +58,8 @@ def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
     return samples, refused
 
 
-def run_sample(args):
-    i, flat = args
-    res = run_scenario(scenario_from_parameters(flat), record_every=10**9)
+def sample_row(i, names, start, res):
+    """The row of samples.csv of sample i (its start and its engine result)."""
     m = res['metrics']
     fe = max(m['final_formation_error'].values())
     return {'sample': i, 'switches': m['switches'], 'unresolved': m['unresolved'],
@@ -66,27 +68,100 @@ def run_sample(args):
             'max_range': max(m['max_distance_from_reference'].values()),
             'within_range': m['within_range'], 'final_formation_error': fe,
             'converged': fe < FORMATION_TOLERANCE,
-            'starts': {f: flat[f'{f}.pose'] for f in flat['robots'][1:]}}
+            'starts': {n: list(start[k]) for k, n in enumerate(names) if k > 0}}
 
 
-def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=(), jobs=None):
+def run_chunk(flat, first, starts):
+    """Samples first, first + 1, ... of scenario ``flat`` from ``starts``: their rows (a task
+    of the cluster; runs wherever formation_ros is installed)."""
+    from .core.engine import simulate
+    sc = scenario_from_parameters(flat)
+    names = [rb.name for rb in sc.robots]
+    return [sample_row(first + k, names, start, res)
+            for k, (start, res) in enumerate(zip(starts, simulate(sc, starts)))]
+
+
+@contextlib.contextmanager
+def dask_client(scheduler=None, jobs=None):
+    """A Dask client: on the cluster at ``scheduler`` or on a local one of ``jobs`` worker
+    processes (one thread each; the engine's loop holds a core)."""
+    from distributed import Client, LocalCluster
+    if scheduler:
+        with Client(scheduler, timeout='30s') as client:
+            yield client
+        return
+    with LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                      dashboard_address=None, host='127.0.0.1') as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def contact_rate_bound(contacts, n, confidence=CONFIDENCE):
+    """One-sided upper confidence bound on the contact rate after ``contacts`` in ``n``
+    independent runs (Clopper-Pearson: the p at which seeing so few has probability
+    1 - confidence); for 0 contacts 1 - (1 - confidence)^(1/n), about 3/n."""
+    if contacts >= n:
+        return 1.0
+    alpha = 1.0 - confidence
+
+    def cdf(p):                 # P(X <= contacts) for X ~ Binomial(n, p)
+        logs = [math.lgamma(n + 1) - math.lgamma(k + 1) - math.lgamma(n - k + 1)
+                + k * math.log(p) + (n - k) * math.log1p(-p) for k in range(contacts + 1)]
+        top = max(logs)
+        return math.exp(top) * sum(math.exp(x - top) for x in logs)
+    lo, hi = contacts / n, 1.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if cdf(mid) > alpha:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=(), jobs=None,
+              scheduler=None, chunk=None, progress=None):
+    """Draw and run the samples; returns (rows by sample, summary). ``progress``: show a
+    bar (None: only on a terminal)."""
+    from tqdm import tqdm
+
+    from .core.engine import kernel
     flat = read_parameter_file(path)
     for k, v in overrides:
         flat[k] = v
-    scenario_from_parameters(flat)                          # the base must be valid
+    sc = scenario_from_parameters(flat)                     # the base must be valid
     cfg = batch_settings(path)
     spread_xy = cfg['spread_xy'] if spread_xy is None else spread_xy
     spread_theta = cfg['spread_theta'] if spread_theta is None else spread_theta
     draws, refused = draw_samples(flat, samples, seed, spread_xy, spread_theta)
+    names = [rb.name for rb in sc.robots]
+    starts = [[d[f'{n}.pose'] if i else list(sc.reference.pose) for i, n in enumerate(names)]
+              for d in draws]
     jobs = jobs or os.cpu_count() or 1
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        rows = list(pool.map(run_sample, enumerate(draws), chunksize=4))
+    chunk = chunk or max(1, min(200, math.ceil(samples / (8 * jobs))))
+    kernel()        # compiled here first: the local workers then load it from the cache
+    rows = []
+    with dask_client(scheduler, jobs) as client:
+        from distributed import as_completed
+        workers = len(client.scheduler_info().get('workers', {})) or jobs
+        futures = [client.submit(run_chunk, flat, i, starts[i:i + chunk], pure=False)
+                   for i in range(0, samples, chunk)]
+        with tqdm(total=samples, unit='run', desc=sc.name,
+                  disable=None if progress is None else not progress) as bar:
+            for fut in as_completed(futures):
+                part = fut.result()
+                rows.extend(part)
+                bar.update(len(part))
+    rows.sort(key=lambda r: r['sample'])
     n = len(rows)
+    contacts = sum(r['contact'] for r in rows)
     summary = {
         'scenario': flat.get('scenario', os.path.basename(path)), 'samples': n, 'seed': seed,
-        'spread_xy': spread_xy, 'spread_theta': spread_theta, 'dt': flat.get('dt'),
-        'duration': flat.get('duration'), 'refused_draws': refused, 'jobs': jobs,
-        'free_of_contact': sum(not r['contact'] for r in rows) / n,
+        'spread_xy': spread_xy, 'spread_theta': spread_theta, 'dt': sc.dt,
+        'duration': sc.duration, 'refused_draws': refused, 'jobs': jobs, 'workers': workers,
+        'scheduler': scheduler or 'local', 'D': sc.D, 'd': sc.d,
+        'contacts': contacts, 'free_of_contact': (n - contacts) / n,
+        'contact_rate_upper_95': contact_rate_bound(contacts, n),
         'inside_R_bar': sum(r['within_range'] for r in rows) / n,
         'converged': sum(r['converged'] for r in rows) / n,
         'mean_switches': sum(r['switches'] for r in rows) / n,
@@ -109,10 +184,11 @@ def write_batch(rows, summary, out):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    D, d = summary['D'], summary['d']
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.hist([r['min_distance'] for r in rows], bins=40, color='C0')
-    ax.axvline(2 * 2.25, color='r', label='2D (contact)')
-    ax.axvline(2 * 3.25, color='orange', ls='--', label='2(D+d)')
+    ax.axvline(2 * D, color='r', label='2D (contact)')
+    ax.axvline(2 * (D + d), color='orange', ls='--', label='2(D+d)')
     ax.set_xlabel('closest approach of any pair in a run [m]')
     ax.set_ylabel('runs')
     ax.set_title(f"{summary['scenario']}: {summary['samples']} starts, seed {summary['seed']}")
@@ -128,12 +204,11 @@ def format_summary(s):
         f"spread +-{s['spread_xy']:g} m,"
         f" +-{s['spread_theta']:g} rad; {s['refused_draws']} draws refused), dt = {s['dt']:g} s, "
         f"{s['duration']:g} s",
-        f"  free of physical contact: {100 * s['free_of_contact']:.1f}%",
+        f"  free of physical contact: {100 * s['free_of_contact']:.2f}% ({s['contacts']} "
+        f"contacts; rate below {s['contact_rate_upper_95']:.2e} with 95% confidence)",
         f"  inside R_bar (Theorem 1): {100 * s['inside_R_bar']:.1f}%",
         f"  converged (|z_e| < {s['formation_tolerance']:g} m at the end): "
         f"{100 * s['converged']:.1f}%",
         f"  switches per run: {s['mean_switches']:.2f}; closest approach over all runs: "
         f"{s['min_distance_min']:.3f}",
     ])
-
-

@@ -119,14 +119,18 @@ def cmd_batch(args):
     from .batch import format_summary, run_batch, write_batch
     path = resolve_config(args.config)
     t0 = time.perf_counter()
+    if args.samples < 1:
+        raise ScenarioError(f'--samples: expected at least 1, got {args.samples}')
     rows, summary = run_batch(path, args.samples, args.seed, args.spread_xy, args.spread_theta,
-                              _overrides(args), args.jobs)
+                              _overrides(args), args.jobs, args.scheduler, args.chunk)
     summary['wall_seconds'] = time.perf_counter() - t0
     out = args.out or os.path.join('runs', f"batch-{summary['scenario']}-{args.seed}")
     write_batch(rows, summary, out)
     print(format_summary(summary))
-    print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['jobs']} processes; "
-          f'table, summary and histogram in {out}')
+    where = (f"the cluster at {summary['scheduler']}" if summary['scheduler'] != 'local'
+             else 'a local cluster')
+    print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['workers']} workers "
+          f'of {where}; table, summary and histogram in {out}')
     return 0
 
 
@@ -183,7 +187,13 @@ def build_parser():
     bt.add_argument('--spread-theta', type=float, help='rad; default /batch entry or 0.5')
     bt.add_argument('--dt', type=float, help='step of every run [s]')
     bt.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
-    bt.add_argument('--jobs', type=int, help='processes (default: the cores)')
+    bt.add_argument('--jobs', type=int, help='worker processes of the local cluster '
+                    '(default: the cores)')
+    bt.add_argument('--scheduler', metavar='ADDRESS',
+                    help='run on the Dask cluster of this scheduler (tcp://host:8786) instead '
+                         'of a local one; its workers need formation_ros installed')
+    bt.add_argument('--chunk', type=int, help='samples per task (default: about 8 tasks '
+                    'per worker, at most 200)')
     bt.add_argument('--out', help='output folder (default runs/batch-<scenario>-<seed>)')
     bt.set_defaults(func=cmd_batch)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')

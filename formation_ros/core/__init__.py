@@ -1,4 +1,5 @@
-"""The paper's mathematics, pure Python and numpy, with no middleware import."""
+"""The paper's mathematics and every step's logic, pure Python and numpy (compiled by
+``engine`` for the offline runs), with no middleware import."""
 
 from .accessible_area import (auto_target, clockwise_angle, in_accessible_area, target_case,
                               target_point)
@@ -7,7 +8,7 @@ from .follower import FollowerCommand, FollowerController
 from .kinematics import (finite_command, quaternion_to_yaw, rk4_step, unicycle_rates,
                          wire_heading, wrap_angle, yaw_to_quaternion)
 from .ll_control import (ll_control, ll_distances, ll_geometry, ll_input_matrix, ll_rates,
-                         point_ahead, singularity_measure)
+                         point_ahead)
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_parameters
 from .switching import (Event, LLAssignment, RETURN_TO_VR, SWITCH_TO_LL, SwitchingLogic,
                         UNRESOLVED, formation_target)

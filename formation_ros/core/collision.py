@@ -4,14 +4,16 @@ Every robot is covered by a circle of radius D (its body) and one of radius D + 
 required clearance), both centred at its control point.
 """
 
-import math
+from .jit import jitable, norm2
 
 
+@jitable
 def robot_distance(p_i, p_j):
     """Eq. (4): rho_ij, the distance between two control points."""
-    return math.hypot(p_i[0] - p_j[0], p_i[1] - p_j[1])
+    return norm2(p_i[0] - p_j[0], p_i[1] - p_j[1])
 
 
+@jitable
 def collision_function(p_i, p_j, D, d):
     """Eq. (5): f_ij = rho_ij^2 - 4 (D + d)^2; f_ij > 0 is safe, f_ij <= 0 a collision."""
     dx = p_i[0] - p_j[0]
@@ -19,6 +21,7 @@ def collision_function(p_i, p_j, D, d):
     return dx * dx + dy * dy - 4.0 * (D + d) ** 2
 
 
+@jitable
 def in_collision(p_i, p_j, D, d):
     """True when eq. (5) says robots i and j may collide (f_ij <= 0)."""
     return collision_function(p_i, p_j, D, d) <= 0.0
@@ -36,8 +39,7 @@ def robot_pairs(names):
 
 def pair_distance_list(poses, pairs):
     """rho_ij (eq. 4) of each (i, j) of ``pairs``, a list in their order."""
-    hypot = math.hypot
-    return [hypot(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) for a, b in pairs]
+    return [norm2(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) for a, b in pairs]
 
 
 def pair_distances(poses, names):

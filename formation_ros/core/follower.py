@@ -1,22 +1,36 @@
-"""A follower's controller: VR tracking (eq. 9) or l-l control (eq. 19) as its mode says.
+"""A follower's command as a pipeline (jitable; the engine compiles it, the follower node
+calls it as Python through ``FollowerController``):
 
-The same class drives the offline runner and the follower node, so both compute the same
-command from the same inputs.
+    nominal law (VR tracking, eq. 9, or l-l control, eq. 19, as the mode says)
+      -> safety filter (``safety_filter``: none yet)
+      -> saturation to (v_bound, omega_bound), never a NaN
+      -> actuator limits (v_max, omega_max, accel_max, alpha_max)
+
+and what a follower keeps between steps: the attractor gains of its l-l phase and its last
+command (``ctl`` row), the last good state of each robot it hears (``InputHold``), and its
+episodes of singular, saturated, limited or lost input (``ControllerMonitor``).
 """
 
+import math
 import typing
 
-import math
-
-from .limits import limit_command, limits_active
+from .events import (K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR, emit,
+                     new_buffers)
+from .jit import jitable
+from .limits import apply_limits
 from .ll_control import ll_control, ll_distances
-from .switching import Event
+from .switching import STATUS_NAMES, decode_events
 from .terminal_attractor import attractor_gain
 from .virtual_robot import vr_tracking_control
 
-OK = 'ok'
-NO_REFERENCE = 'no_reference'
-NO_LEADERS = 'no_leaders'
+OK, NO_REFERENCE, NO_LEADERS, NO_SUPERVISION = STATUS_NAMES
+ST_OK, ST_NO_REFERENCE, ST_NO_LEADERS, ST_NO_SUPERVISION = range(4)
+# a follower's controller state: phase start (nan: none), z0 (2), alpha (2), last command (2)
+C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
+CTL_FLOATS = 7
+# safety filters (the stage between the nominal law and the saturation)
+NO_FILTER = 0
+FILTERS = {'none': NO_FILTER}
 
 
 class FollowerCommand(typing.NamedTuple):
@@ -25,98 +39,178 @@ class FollowerCommand(typing.NamedTuple):
     v: float
     omega: float
     mode: str               # 'vr' or 'll'
-    status: str             # OK, NO_REFERENCE, NO_LEADERS
+    status: str             # OK, NO_REFERENCE, NO_LEADERS, NO_SUPERVISION
     singular: bool = False  # l-l: B_ll was near singular and the command was damped
     distances: tuple = ()   # l-l: (l_13, l_23)
     saturated: bool = False  # clipped to (v_bound, omega_bound)
     limited: bool = False    # changed by the actuator limits (v_max, ..., alpha_max)
 
 
+@jitable
+def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
+                    leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
+                    singular_threshold):
+    """The nominal law: (v, omega, status, singular, (l_13, l_23)). VR (eq. 9) on the
+    reference; l-l (eq. 19) on the two leaders, alpha set at the first step of a phase so
+    that l reaches l^d at T_r (eq. A5). Without its inputs the robot stops."""
+    if not ll:
+        ctl[C_PHASE] = math.nan
+        if not has_ref:
+            return 0.0, 0.0, ST_NO_REFERENCE, False, (0.0, 0.0)
+        v, w = vr_tracking_control(own, ref_pose, v_r, clearance[0], clearance[1], gain)
+        return v, w, ST_OK, False, (0.0, 0.0)
+    if not has_leaders:
+        return 0.0, 0.0, ST_NO_LEADERS, False, (0.0, 0.0)
+    if ctl[C_PHASE] != t_start:
+        ctl[C_PHASE] = t_start
+        l0 = ll_distances(own, leader_poses, D)
+        ctl[C_Z0] = l_desired[0] - l0[0]
+        ctl[C_Z1] = l_desired[1] - l0[1]
+        ctl[C_A0] = attractor_gain(ctl[C_Z0], T_r, p, q)
+        ctl[C_A1] = attractor_gain(ctl[C_Z1], T_r, p, q)
+    res = ll_control(own, leader_poses, leader_speeds, l_desired, (ctl[C_Z0], ctl[C_Z1]),
+                     (ctl[C_A0], ctl[C_A1]), p, q, D, singular_threshold, math.inf,
+                     math.inf)
+    return res.v, res.omega, ST_OK, res.singular, res.distances
+
+
+@jitable
+def safety_filter(kind, v, w):
+    """The filter stage: (v, omega, acted). ``NO_FILTER`` passes the command on."""
+    return v, w, False
+
+
+@jitable
+def finish_command(ctl, v, w, singular, v_bound, omega_bound, dt, limits):
+    """Saturation (never a NaN), then the actuator limits from the last command:
+    (v, omega, singular, saturated, limited)."""
+    if not (math.isfinite(v) and math.isfinite(w)):
+        v, w, singular = 0.0, 0.0, True
+    saturated = not (-v_bound <= v <= v_bound and -omega_bound <= w <= omega_bound)
+    if saturated:
+        v, w = max(-v_bound, min(v_bound, v)), max(-omega_bound, min(omega_bound, w))
+    (v, w), limited = apply_limits((v, w), (ctl[C_V], ctl[C_W]), dt, limits)
+    ctl[C_V] = v
+    ctl[C_W] = w
+    return v, w, singular, saturated, limited
+
+
+@jitable
+def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
+                     leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
+                     singular_threshold, filter_kind, v_bound, omega_bound, dt, limits):
+    """The pipeline of the module docstring: (v, omega, status, singular, saturated,
+    limited, (l_13, l_23))."""
+    v, w, status, singular, dist = nominal_command(
+        ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
+        l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold)
+    v, w, _ = safety_filter(filter_kind, v, w)
+    v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, v_bound,
+                                                        omega_bound, dt, limits)
+    return v, w, status, singular, saturated, limited, dist
+
+
+@jitable
+def monitor_update(active, t, robot, status, singular, saturated, limited, ev_i, ev_f, ev_n):
+    """Episodes of a follower's command, once each: 'input_lost' (no reference or leaders:
+    stopped), 'limited', 'saturated', 'singular' as they begin (in that order), 'resumed'
+    when the input is back. ``active`` = [input_lost, limited, saturated, singular]."""
+    lost = status != ST_OK
+    if not (active[0] or active[1] or active[2] or active[3]) and not lost and not (
+            singular or saturated or limited):
+        return
+    if lost and not active[0]:
+        emit(ev_i, ev_f, ev_n, K_INPUT_LOST, t, robot, status)
+    if limited and not active[1]:
+        emit(ev_i, ev_f, ev_n, K_LIMITED, t, robot, -1)
+    if saturated and not active[2]:
+        emit(ev_i, ev_f, ev_n, K_SATURATED, t, robot, -1)
+    if singular and not active[3]:
+        emit(ev_i, ev_f, ev_n, K_SINGULAR, t, robot, -1)
+    if active[0] and not lost:
+        emit(ev_i, ev_f, ev_n, K_RESUMED, t, robot, -1)
+    active[0] = 1 if lost else 0
+    active[1] = 1 if limited else 0
+    active[2] = 1 if saturated else 0
+    active[3] = 1 if singular else 0
+
+
+@jitable
+def hold_put(held_t, held, m, t, pose, v):
+    """Keep robot m's state (pose, v) heard at time t."""
+    held_t[m] = t
+    held[m][0] = pose[0]
+    held[m][1] = pose[1]
+    held[m][2] = pose[2]
+    held[m][3] = v
+
+
+@jitable
+def hold_fresh(held_t, m, now, timeout):
+    """Is robot m's last state at most ``timeout`` old (twist_mux-style hold)?"""
+    return now - held_t[m] <= timeout + 1e-12
+
+
 class FollowerController:
-    """Holds the attractor gains of the current l-l phase and the last command (for the
-    acceleration limits); ``dt`` is the control period (default the scenario's dt)."""
+    """The pipeline for one follower, its state kept between calls; ``dt`` is the control
+    period (default the scenario's dt)."""
 
     def __init__(self, scenario, name, dt=None):
         rb = scenario.robot(name)
         if rb.clearance is None:
             raise ValueError(f'{name}: is the reference, not a follower')
-        self.sc = scenario
+        sc = self.sc = scenario
         self.name = name
-        self.r, self.l = rb.clearance
-        self._phase = None
-        self._z0 = (0.0, 0.0)
-        self._alpha = (0.0, 0.0)
-        self.dt = scenario.dt if dt is None else dt
-        self.previous = (0.0, 0.0)
-        self._limits = limits_active(scenario)
+        self.clearance = rb.clearance
+        self.ctl = [math.nan] + [0.0] * (CTL_FLOATS - 1)
+        self.dt = sc.dt if dt is None else dt
+        self.limits = (sc.v_max, sc.omega_max, sc.accel_max, sc.alpha_max)
+        self.filter = FILTERS[sc.safety_filter]
 
-    def _finish(self, v, w, mode, status, singular=False, distances=()):
-        """Bound (saturation, never a NaN), then the actuator limits."""
-        sc = self.sc
-        if not (math.isfinite(v) and math.isfinite(w)):
-            v, w, singular = 0.0, 0.0, True
-        vb, wb = sc.v_bound, sc.omega_bound
-        saturated = not (-vb <= v <= vb and -wb <= w <= wb)
-        if saturated:
-            v, w = max(-vb, min(vb, v)), max(-wb, min(wb, w))
-        limited = False
-        if self._limits:
-            (v, w), limited = limit_command((v, w), self.previous, self.dt, sc.v_max,
-                                            sc.omega_max, sc.accel_max, sc.alpha_max)
-        self.previous = (v, w)
-        return FollowerCommand(v, w, mode, status, singular, distances, saturated, limited)
+    @property
+    def previous(self):
+        return (self.ctl[C_V], self.ctl[C_W])
 
     def command(self, own_pose, reference, assignment=None, leaders=None):
         """``reference``: (pose, v_r) or None when the link is down; ``assignment``: the
         LLAssignment of an l-l phase, None for VR; ``leaders``: name -> (pose, v)."""
         sc = self.sc
-        if assignment is None:
-            self._phase = None
-            if reference is None:
-                return self._finish(0.0, 0.0, 'vr', NO_REFERENCE)
-            ref_pose, v_r = reference
-            v, w = vr_tracking_control(own_pose, ref_pose, v_r, self.r, self.l, sc.gain)
-            return self._finish(v, w, 'vr', OK)
-        names = assignment.leaders
-        if leaders is None or any(n not in leaders for n in names):
-            return self._finish(0.0, 0.0, 'll', NO_LEADERS)
-        poses = [leaders[n][0] for n in names]
-        speeds = [leaders[n][1] for n in names]
-        if self._phase != assignment.t_start:
-            # first step of a phase: alpha from l(0) so that l reaches l^d at T_r (eq. A5)
-            self._phase = assignment.t_start
-            l0 = ll_distances(own_pose, poses, sc.D)
-            self._z0 = tuple(ld - l for ld, l in zip(assignment.l_desired, l0))
-            self._alpha = tuple(attractor_gain(z, sc.T_r, sc.p, sc.q) for z in self._z0)
-        res = ll_control(own_pose, poses, speeds, assignment.l_desired, self._z0, self._alpha,
-                         sc.p, sc.q, sc.D, sc.singular_threshold, math.inf, math.inf)
-        return self._finish(res.v, res.omega, 'll', OK, res.singular, res.distances)
+        ref_pose, v_r = reference if reference is not None else ((0.0, 0.0, 0.0), 0.0)
+        ll = assignment is not None
+        has_leaders = ll and leaders is not None and all(n in leaders for n in
+                                                        assignment.leaders)
+        if has_leaders:
+            a, b = (leaders[n] for n in assignment.leaders)
+            poses, speeds = (a[0], b[0]), (a[1], b[1])
+            l_desired, t_start = assignment.l_desired, assignment.t_start
+        else:
+            poses, speeds = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), (0.0, 0.0)
+            l_desired, t_start = (0.0, 0.0), 0.0
+        v, w, status, singular, saturated, limited, dist = follower_command(
+            self.ctl, own_pose, reference is not None, ref_pose, v_r, ll, has_leaders, poses,
+            speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, sc.T_r,
+            sc.singular_threshold, self.filter, sc.v_bound, sc.omega_bound, self.dt,
+            self.limits)
+        return FollowerCommand(v, w, 'll' if ll else 'vr', STATUS_NAMES[status], singular,
+                               dist if ll and status == ST_OK else (), saturated, limited)
 
 
 class ControllerMonitor:
-    """Turns a follower's per-step command flags into events, once per episode: 'singular'
-    (B_ll near singular, command damped), 'saturated' (clipped to the bounds), 'limited'
-    (actuator limits), 'input_lost' (no reference or leaders: stopped), and 'resumed'."""
+    """monitor_update for one follower, as events."""
 
-    FLAGS = ('singular', 'saturated', 'limited')
-
-    def __init__(self, robot):
+    def __init__(self, robot, names=None):
         self.robot = robot
-        self.active = set()
+        self.names = names or [robot]
+        self.index = self.names.index(robot)
+        self.active = [0, 0, 0, 0]
+        self.buffers = new_buffers(5)
 
     def update(self, t, cmd):
-        if not self.active and cmd.status == OK and not (cmd.singular or cmd.saturated
-                                                         or cmd.limited):
-            return ()
-        now = {f for f in self.FLAGS if getattr(cmd, f)}
-        if cmd.status != OK:
-            now.add('input_lost')
-        events = [Event(kind, t, self.robot, other=cmd.status if kind == 'input_lost' else '')
-                  for kind in sorted(now - self.active)]
-        if 'input_lost' in self.active and cmd.status == OK:
-            events.append(Event('resumed', t, self.robot))
-        self.active = now
-        return events
+        ev_i, ev_f, ev_n = self.buffers
+        ev_n[0] = 0
+        monitor_update(self.active, t, self.index, STATUS_NAMES.index(cmd.status),
+                       cmd.singular, cmd.saturated, cmd.limited, ev_i, ev_f, ev_n)
+        return decode_events(self.names, ev_i, ev_f, ev_n[0]) if ev_n[0] else []
 
 
 class InputHold:
@@ -125,15 +219,18 @@ class InputHold:
     the robot; data older than the time-out counts as missing (the follower then stops).
     ``timeout`` 0: only what arrived for this very instant counts."""
 
-    def __init__(self, timeout):
+    def __init__(self, timeout, names):
         self.timeout = timeout
-        self.last = {}
+        self.index = {n: i for i, n in enumerate(names)}
+        self.held_t = [-math.inf] * len(names)
+        self.held = [[0.0] * 4 for _ in names]
 
     def put(self, name, t, state):
-        self.last[name] = (t, state)
+        hold_put(self.held_t, self.held, self.index[name], t, state[0], state[1])
 
     def get(self, name, now):
-        item = self.last.get(name)
-        if item is None or now - item[0] > self.timeout + 1e-12:
+        m = self.index[name]
+        if not hold_fresh(self.held_t, m, now, self.timeout):
             return None
-        return item[1]
+        h = self.held[m]
+        return ((h[0], h[1], h[2]), h[3])

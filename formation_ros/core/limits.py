@@ -1,9 +1,10 @@
 """Actuator limits, as a mobile base's controller applies them (ros2_control's
 diff_drive_controller: velocity, then acceleration limits). A limit <= 0 is off."""
 
-import math
+from .jit import jitable
 
 
+@jitable
 def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_max=0.0):
     """(v, omega) within |v| <= v_max, |omega| <= omega_max and, from the previous command,
     |dv/dt| <= accel_max, |domega/dt| <= alpha_max; returns ((v, omega), limited)."""
@@ -22,12 +23,24 @@ def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_
     return (v, w), (v != v0 or w != w0)
 
 
+@jitable
+def limits_on(limits):
+    """``limits`` = (v_max, omega_max, accel_max, alpha_max): is any of them on?"""
+    return limits[0] > 0 or limits[1] > 0 or limits[2] > 0 or limits[3] > 0
+
+
+@jitable
+def apply_limits(u, u_prev, dt, limits):
+    """limit_command with the scenario's four limits as one tuple; unchanged when all off."""
+    if not limits_on(limits):
+        return u, False
+    return limit_command(u, u_prev, dt, limits[0], limits[1], limits[2], limits[3])
+
+
+def actuator_limits(sc):
+    """(v_max, omega_max, accel_max, alpha_max) of a Scenario."""
+    return (sc.v_max, sc.omega_max, sc.accel_max, sc.alpha_max)
+
+
 def limits_active(sc):
-    return any(x > 0 for x in (sc.v_max, sc.omega_max, sc.accel_max, sc.alpha_max))
-
-
-def clip(value, bound):
-    """Clip to [-bound, bound]; a bound <= 0 or not finite leaves it."""
-    if bound > 0 and math.isfinite(bound):
-        return max(-bound, min(bound, value))
-    return value
+    return limits_on(actuator_limits(sc))

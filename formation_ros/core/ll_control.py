@@ -4,40 +4,50 @@ The controlled robot ("robot 3") keeps the distances l_13, l_23 from its two lea
 measured from the leader's control point to the point D ahead of robot 3 (Fig. 4).
 With e_i = p3 - p_i, beta_i its bearing: psi_i3 = beta_i - theta_i and
 gamma_i = theta_i + psi_i3 - theta_3 = beta_i - theta_3.
+Leader poses come as a pair ``(leader 1, leader 2)``.
 """
 
 import math
+import typing
 
+from .jit import jitable, norm2
 from .terminal_attractor import attractor_rate
 
 
+@jitable
 def point_ahead(pose, D):
     """The point D ahead of a robot along its heading (robot 3's controlled point)."""
     return (pose[0] + D * math.cos(pose[2]), pose[1] + D * math.sin(pose[2]))
 
 
+@jitable
 def ll_distances(pose3, leader_poses, D):
     """(l_13, l_23): distance from each leader's control point to the point D ahead of robot 3."""
     px, py = point_ahead(pose3, D)
-    return tuple(math.hypot(px - lp[0], py - lp[1]) for lp in leader_poses)
+    a, b = leader_poses[0], leader_poses[1]
+    return (norm2(px - a[0], py - a[1]), norm2(px - b[0], py - b[1]))
 
 
+@jitable
+def _leader_geometry(px, py, c3, s3, leader):
+    """(l_i3, cos gamma_i, sin gamma_i, cos psi_i3) of one leader."""
+    ex, ey = px - leader[0], py - leader[1]
+    dist = norm2(ex, ey)
+    if dist == 0.0:
+        return (0.0, 1.0, 0.0, 1.0)
+    cos_g = (ex * c3 + ey * s3) / dist
+    sin_g = (ey * c3 - ex * s3) / dist
+    cos_psi = (ex * math.cos(leader[2]) + ey * math.sin(leader[2])) / dist
+    return (dist, cos_g, sin_g, cos_psi)
+
+
+@jitable
 def ll_geometry(pose3, leader_poses, D):
     """Eq. (16) terms: per leader, (l_i3, cos gamma_i, sin gamma_i, cos psi_i3)."""
     c3, s3 = math.cos(pose3[2]), math.sin(pose3[2])
     px, py = pose3[0] + D * c3, pose3[1] + D * s3
-    out = []
-    for lx, ly, lth in leader_poses:
-        ex, ey = px - lx, py - ly
-        dist = math.hypot(ex, ey)
-        if dist == 0.0:
-            out.append((0.0, 1.0, 0.0, 1.0))
-            continue
-        cos_g = (ex * c3 + ey * s3) / dist
-        sin_g = (ey * c3 - ex * s3) / dist
-        cos_psi = (ex * math.cos(lth) + ey * math.sin(lth)) / dist
-        out.append((dist, cos_g, sin_g, cos_psi))
-    return out
+    return (_leader_geometry(px, py, c3, s3, leader_poses[0]),
+            _leader_geometry(px, py, c3, s3, leader_poses[1]))
 
 
 def ll_input_matrix(pose3, leader_poses, D):
@@ -54,27 +64,17 @@ def ll_rates(pose3, u3, leader_poses, leader_speeds, D):
                                                 leader_speeds))
 
 
-def singularity_measure(pose3, leader_poses, D):
-    """|sin(gamma_2 - gamma_1)| = |det B_ll| / D: 0 on the singular line."""
-    (_, c1, s1, _), (_, c2, s2, _) = ll_geometry(pose3, leader_poses, D)
-    return abs(c1 * s2 - s1 * c2)
-
-
-class LLResult(tuple):
+class LLResult(typing.NamedTuple):
     """(v, omega) with the distances, the singularity measure and whether it was handled."""
 
-    __slots__ = ()
-
-    def __new__(cls, v, omega, distances, sing, singular):
-        return tuple.__new__(cls, (v, omega, distances, sing, singular))
-
-    v = property(lambda self: self[0])
-    omega = property(lambda self: self[1])
-    distances = property(lambda self: self[2])
-    singularity = property(lambda self: self[3])
-    singular = property(lambda self: self[4])
+    v: float
+    omega: float
+    distances: tuple
+    singularity: float
+    singular: bool
 
 
+@jitable
 def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D,
                singular_threshold=0.05, v_bound=50.0, omega_bound=50.0):
     """Eq. (19): u_3 = B_ll^-1 (v_ll + alpha . l_e), l_e = ((l_d - l)^(p/q)) per leader.
@@ -84,7 +84,9 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
     inverse is replaced by damped least squares, and (v, omega) are always clipped to
     (v_bound, omega_bound), so the command is finite and bounded wherever the robots are.
     """
-    (l1, c1, s1, cp1), (l2, c2, s2, cp2) = ll_geometry(pose3, leader_poses, D)
+    g1, g2 = ll_geometry(pose3, leader_poses, D)
+    l1, c1, s1, cp1 = g1
+    l2, c2, s2, cp2 = g2
     rhs1 = leader_speeds[0] * cp1 + attractor_rate(l_desired[0] - l1, z0[0], alpha[0], p, q)
     rhs2 = leader_speeds[1] * cp2 + attractor_rate(l_desired[1] - l2, z0[1], alpha[1], p, q)
     sing = abs(c1 * s2 - s1 * c2)
@@ -100,11 +102,11 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
         a11 = b11 * b11 + b21 * b21 + mu2
         a12 = b11 * b12 + b21 * b22
         a22 = b12 * b12 + b22 * b22 + mu2
-        g1 = b11 * rhs1 + b21 * rhs2
-        g2 = b12 * rhs1 + b22 * rhs2
+        h1 = b11 * rhs1 + b21 * rhs2
+        h2 = b12 * rhs1 + b22 * rhs2
         det = a11 * a22 - a12 * a12
-        v = (a22 * g1 - a12 * g2) / det
-        omega = (a11 * g2 - a12 * g1) / det
+        v = (a22 * h1 - a12 * h2) / det
+        omega = (a11 * h2 - a12 * h1) / det
     if not (math.isfinite(v) and math.isfinite(omega)):
         v, omega, singular = 0.0, 0.0, True
     v = max(-v_bound, min(v_bound, v))

@@ -12,6 +12,9 @@ import re
 
 import yaml
 
+from .follower import FILTERS
+from .reference import PATHS, path_command
+from .robot_model import MODELS
 from .terminal_attractor import check_exponent
 from .virtual_robot import check_clearance
 
@@ -75,6 +78,10 @@ SCENARIO_PARAMETERS = {
                            low=0.0, low_open=False),
     'dt': Param('double', 'Sampling and integration step [s]', 1e-4, low=0.0),
     'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
+    'robot_model': Param('string', "How a base moves under a command: 'unicycle' (eq. 1)",
+                         'unicycle'),
+    'safety_filter': Param('string', "The stage between a follower's nominal law and its "
+                           "saturation: 'none'", 'none'),
     'mode': Param('string', "Node graph only: 'lockstep' (the sim waits for every command) "
                   "or 'realtime' (wall-clock timers at rate)", 'lockstep'),
     'rate': Param('double', 'Node graph only, realtime: control and sim rate [Hz]', 100.0,
@@ -97,7 +104,6 @@ ROBOT_PARAMETERS = {
 
 REFERENCE_ONLY = ('path', 'u_r', 'sine_amplitude', 'sine_period')
 FOLLOWER_ONLY = ('clearance',)
-PATHS = ('straight', 'circle', 'sine')
 TARGET_DESIGNS = ('fixed', 'auto')
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 
@@ -117,15 +123,13 @@ class ReferencePath:
     sine_amplitude: float = 0.5
     sine_period: float = 4.0
 
+    @property
+    def code(self):
+        return PATHS.index(self.kind)
+
     def command(self, t):
         """The reference's (v_r, omega_r) at time t: a smooth path (assumption iii)."""
-        v, w = self.u_r
-        if self.kind == 'sine':
-            k = 2.0 * math.pi / self.sine_period
-            return (v, w + self.sine_amplitude * k * math.cos(k * t))
-        if self.kind == 'straight':
-            return (v, 0.0)
-        return (v, w)
+        return path_command(self.code, self.u_r, self.sine_amplitude, self.sine_period, t)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,6 +157,8 @@ class Scenario:
     accel_max: float
     alpha_max: float
     input_timeout: float
+    robot_model: str
+    safety_filter: str
     dt: float
     duration: float
     mode: str
@@ -328,6 +334,9 @@ def scenario_from_parameters(flat):
         raise ScenarioError(str(exc)) from None
     if val['mode'] not in MODES:
         raise ScenarioError(f"mode: expected one of {MODES}, got {val['mode']!r}")
+    for key, known in (('robot_model', MODELS), ('safety_filter', FILTERS)):
+        if val[key] not in known:
+            raise ScenarioError(f'{key}: expected one of {tuple(known)}, got {val[key]!r}')
     if val['target_design'] not in TARGET_DESIGNS:
         raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
                             f"{val['target_design']!r}")
@@ -416,5 +425,6 @@ def scenario_from_parameters(flat):
         target_margin=val['target_margin'], singular_threshold=val['singular_threshold'],
         v_bound=val['v_bound'], omega_bound=val['omega_bound'], v_max=val['v_max'],
         omega_max=val['omega_max'], accel_max=val['accel_max'], alpha_max=val['alpha_max'],
-        input_timeout=val['input_timeout'], dt=val['dt'],
+        input_timeout=val['input_timeout'], robot_model=val['robot_model'],
+        safety_filter=val['safety_filter'], dt=val['dt'],
         duration=val['duration'], mode=val['mode'], rate=val['rate'], params=used)

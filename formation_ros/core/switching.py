@@ -6,20 +6,40 @@ tracking to l-l control for T_r, then back to VR. Its two leaders: the higher-pr
 it collides with, nearest first, then the nearest other higher-priority robots within R_bar,
 two in all, ordered by priority (leader 1 is the higher). With three robots this is the
 paper's rule: the lowest-priority follower yields to the reference and the other follower.
+
+``switching_update`` is the logic (jitable: the engine compiles it, the supervisor node calls
+it as Python); ``SwitchingLogic`` keeps its state for a caller that speaks in robot names.
+Robots are indices in the scenario's order (0 is the reference).
 """
 
 import dataclasses
 import math
 
-from .accessible_area import auto_target, in_accessible_area, target_case, target_point
+from .accessible_area import (CASES, auto_point, circles_point, in_accessible_area,
+                              target_case_code)
+from .collision import collision_function
+from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, EF_THETA_B,
+                     EF_TX, EF_TY, EI_CASE, EI_DESIGN, EI_IN_AREA, EI_KIND, EI_L1, EI_L2,
+                     EI_OTHER, EI_ROBOT, K_RETURN, K_SWITCH, K_UNRESOLVED, KINDS,
+                     RETURN_TO_VR, SWITCH_TO_LL, UNRESOLVED, emit, new_buffers)
+from .jit import jitable, norm2
 from .ll_control import ll_distances, point_ahead
 from .virtual_robot import follower_pose_for
 
-SWITCH_TO_LL = 'switch_to_ll'
-RETURN_TO_VR = 'return_to_vr'
-UNRESOLVED = 'unresolved'
+__all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED',
+           'SwitchingLogic', 'formation_target', 'switching_update']
+
 # a phase ends at the first step with t - t_start >= T_r (up to float rounding of k * dt)
 PHASE_END_TOLERANCE = 1e-9
+VR, LL = 0, 1
+FIXED, AUTO, AUTO_FALLBACK = 0, 1, 2
+DESIGNS = ('fixed', 'auto', 'auto-fallback')
+# a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b
+S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B = range(7)
+SW_FLOATS = 7
+# ints: case, design, target in area, the robot it collided with
+S_CASE, S_DESIGN, S_IN_AREA, S_OTHER = range(4)
+SW_INTS = 4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,109 +87,264 @@ class Event:
         return out
 
 
+@jitable
 def formation_target(reference_pose, clearance):
     """TG: where a follower stands in formation, its VR on the reference, heading theta_r."""
     return follower_pose_for(reference_pose, reference_pose[2], clearance[0], clearance[1])
 
 
+@jitable
+def _phase_row(ev_i, ev_f, row, n, leaders, swf, swi):
+    """Copy robot n's l-l phase into event row ``row``."""
+    ev_i[row][EI_L1] = leaders[n][0]
+    ev_i[row][EI_L2] = leaders[n][1]
+    ev_i[row][EI_CASE] = swi[n][S_CASE]
+    ev_i[row][EI_DESIGN] = swi[n][S_DESIGN]
+    ev_i[row][EI_IN_AREA] = swi[n][S_IN_AREA]
+    ev_f[row][EF_LD0] = swf[n][S_LD0]
+    ev_f[row][EF_LD1] = swf[n][S_LD1]
+    ev_f[row][EF_TX] = swf[n][S_TX]
+    ev_f[row][EF_TY] = swf[n][S_TY]
+    ev_f[row][EF_THETA_A] = swf[n][S_THETA_A]
+    ev_f[row][EF_THETA_B] = swf[n][S_THETA_B]
+
+
+@jitable
+def _nearest_two(first, second, d_first, d_second, n, dn):
+    """Keep the two nearest (stable: of equals the earlier stays ahead), -1 for none yet."""
+    if first < 0 or dn < d_first:
+        return n, first, dn, d_first
+    if second < 0 or dn < d_second:
+        return first, n, d_first, dn
+    return first, second, d_first, d_second
+
+
+@jitable
+def leaders_for(j, poses, prio, by_prio, D, d, R_bar):
+    """The two l-l leaders of the robot at place j of the priority order (module docstring),
+    by priority, and the first robot it collides with; (-1, -1, other) when it has fewer
+    than two possible leaders."""
+    lo = by_prio[j]
+    me = poses[lo]
+    c1, c2, e1, e2 = -1, -1, 0.0, 0.0
+    other = -1
+    for i in range(j):                          # the ones it collides with, eq. (5)
+        hi = by_prio[i]
+        if collision_function(poses[hi], me, D, d) <= 0.0:
+            if other < 0:
+                other = hi
+            c1, c2, e1, e2 = _nearest_two(c1, c2, e1, e2, hi,
+                                          norm2(poses[hi][0] - me[0], poses[hi][1] - me[1]))
+    if c2 < 0:                                  # then the nearest others within R_bar
+        o1, o2, f1, f2 = -1, -1, 0.0, 0.0
+        for i in range(j):
+            hi = by_prio[i]
+            if hi == c1:
+                continue
+            dn = norm2(poses[hi][0] - me[0], poses[hi][1] - me[1])
+            if dn <= R_bar:
+                o1, o2, f1, f2 = _nearest_two(o1, o2, f1, f2, hi, dn)
+        if c1 < 0:
+            c1, c2 = o1, o2
+        else:
+            c2 = o1
+    if c1 < 0 or c2 < 0:
+        return -1, -1, other
+    if prio[c1] > prio[c2]:
+        c1, c2 = c2, c1
+    return c1, c2, other
+
+
+@jitable
+def colliding_with_higher(j, poses, by_prio, D, d):
+    """Does the robot at place j of the priority order collide (eq. 5) with a higher one?"""
+    lo = by_prio[j]
+    for i in range(j):
+        if collision_function(poses[by_prio[i]], poses[lo], D, d) <= 0.0:
+            return True
+    return False
+
+
+@jitable
+def assign_target(lo, a, b, poses, clearance, ref, D, d, R_bar, design, l_fixed, margin):
+    """Sec. 3.4 at a switch of robot ``lo`` with leaders a, b: (found, design, P_x,
+    l_desired, case, theta_a, theta_b, P_x in the accessible area)."""
+    l1, l2 = poses[a], poses[b]
+    rp = poses[ref]
+    me = poses[lo]
+    p3 = point_ahead(me, D)
+    tg = formation_target(rp, clearance[lo])
+    if b == ref:
+        center, far = l2, l1
+    else:
+        center, far = l1, l2
+    case, theta_a, theta_b = target_case_code(center, me, far, tg)
+    found = False
+    target = (0.0, 0.0)
+    l_desired = (l_fixed[0], l_fixed[1])
+    if design == FIXED:
+        found, target = circles_point(l1, l2, l_desired, p3)
+        if not found:
+            design = AUTO_FALLBACK
+    if not found:
+        found, target = auto_point(rp, l1, l2, p3, point_ahead(tg, D), R_bar,
+                                   2.0 * (D + d) + D, margin, 0.5)
+        if not found:
+            return False, design, target, l_desired, case, theta_a, theta_b, False
+        l_desired = (norm2(target[0] - l1[0], target[1] - l1[1]),
+                     norm2(target[0] - l2[0], target[1] - l2[1]))
+    inside = in_accessible_area(target, rp, l1, l2, p3, R_bar, 0.0)
+    return True, design, target, l_desired, case, theta_a, theta_b, inside
+
+
+@jitable
+def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, design,
+                     l_fixed, margin, mode, leaders, swf, swi, unresolved, ev_i, ev_f, ev_n):
+    """Fig. 1 at time t for every robot (``poses[i]`` = (x, y, theta) of robot i): phases
+    that reached T_r end (return_to_vr), then, in priority order, a robot in VR that
+    collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
+    fewer than two possible leaders, stays in VR (unresolved, said once per episode).
+    State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``swf[i]``, ``swi[i]`` (the phase),
+    ``unresolved[i]``; events go to the buffers."""
+    R = len(by_prio)
+    for j in range(R):
+        n = by_prio[j]
+        if mode[n] == LL and t - swf[n][S_T0] >= T_r - PHASE_END_TOLERANCE:
+            a, b = leaders[n][0], leaders[n][1]
+            lf = ll_distances(poses[n], (poses[a], poses[b]), D)
+            err = max(abs(lf[0] - swf[n][S_LD0]), abs(lf[1] - swf[n][S_LD1]))
+            row = emit(ev_i, ev_f, ev_n, K_RETURN, t, n, -1)
+            if row >= 0:
+                _phase_row(ev_i, ev_f, row, n, leaders, swf, swi)
+                ev_f[row][EF_LF0] = lf[0]
+                ev_f[row][EF_LF1] = lf[1]
+                ev_f[row][EF_LERR] = err
+            mode[n] = VR
+    for j in range(R):
+        lo = by_prio[j]
+        if not colliding_with_higher(j, poses, by_prio, D, d):
+            unresolved[lo] = 0
+            continue
+        if mode[lo] == LL:
+            continue
+        a, b, other = leaders_for(j, poses, prio, by_prio, D, d, R_bar)
+        found, des, target, l_desired = False, design, (0.0, 0.0), (0.0, 0.0)
+        case, theta_a, theta_b, inside = 0, 0.0, 0.0, False
+        if a >= 0:
+            found, des, target, l_desired, case, theta_a, theta_b, inside = assign_target(
+                lo, a, b, poses, clearance, ref, D, d, R_bar, design, l_fixed, margin)
+        if not found:
+            if unresolved[lo] == 0:
+                emit(ev_i, ev_f, ev_n, K_UNRESOLVED, t, lo, other)
+                unresolved[lo] = 1
+            continue
+        unresolved[lo] = 0
+        mode[lo] = LL
+        leaders[lo][0] = a
+        leaders[lo][1] = b
+        swf[lo][S_T0] = t
+        swf[lo][S_LD0] = l_desired[0]
+        swf[lo][S_LD1] = l_desired[1]
+        swf[lo][S_TX] = target[0]
+        swf[lo][S_TY] = target[1]
+        swf[lo][S_THETA_A] = theta_a
+        swf[lo][S_THETA_B] = theta_b
+        swi[lo][S_CASE] = case
+        swi[lo][S_DESIGN] = des
+        swi[lo][S_IN_AREA] = 1 if inside else 0
+        swi[lo][S_OTHER] = other
+        row = emit(ev_i, ev_f, ev_n, K_SWITCH, t, lo, other)
+        if row >= 0:
+            _phase_row(ev_i, ev_f, row, lo, leaders, swf, swi)
+
+
+STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
+
+
+def decode_events(names, ev_i, ev_f, count):
+    """The first ``count`` rows of the event buffers as Event objects."""
+    out = []
+    for row in range(min(count, len(ev_i))):
+        ei, ef = ev_i[row], ev_f[row]
+        kind = KINDS[int(ei[EI_KIND])]
+        robot = names[int(ei[EI_ROBOT])]
+        other = int(ei[EI_OTHER])
+        if kind in (SWITCH_TO_LL, RETURN_TO_VR):
+            phase = dict(leaders=(names[int(ei[EI_L1])], names[int(ei[EI_L2])]),
+                         l_desired=(float(ef[EF_LD0]), float(ef[EF_LD1])),
+                         case=CASES[int(ei[EI_CASE])], design=DESIGNS[int(ei[EI_DESIGN])],
+                         target=(float(ef[EF_TX]), float(ef[EF_TY])),
+                         target_in_area=bool(ei[EI_IN_AREA]),
+                         theta_a=float(ef[EF_THETA_A]), theta_b=float(ef[EF_THETA_B]))
+            if kind == SWITCH_TO_LL:
+                out.append(Event(kind, float(ef[EF_T]), robot, other=names[other], **phase))
+            else:
+                out.append(Event(kind, float(ef[EF_T]), robot,
+                                 l_final=(float(ef[EF_LF0]), float(ef[EF_LF1])),
+                                 l_error=float(ef[EF_LERR]), **phase))
+        elif kind == UNRESOLVED:
+            out.append(Event(kind, float(ef[EF_T]), robot, other=names[other]))
+        elif kind == 'input_lost':
+            out.append(Event(kind, float(ef[EF_T]), robot, other=STATUS_NAMES[other]))
+        else:
+            out.append(Event(kind, float(ef[EF_T]), robot))
+    return out
+
+
+def assignment_of(names, i, leaders, swf, swi):
+    """Robot i's l-l phase as the LLAssignment the supervisor sends."""
+    return LLAssignment(
+        robot=names[i], leaders=(names[int(leaders[i][0])], names[int(leaders[i][1])]),
+        l_desired=(float(swf[i][S_LD0]), float(swf[i][S_LD1])), t_start=float(swf[i][S_T0]),
+        case=CASES[int(swi[i][S_CASE])], design=DESIGNS[int(swi[i][S_DESIGN])],
+        target=(float(swf[i][S_TX]), float(swf[i][S_TY])),
+        target_in_area=bool(swi[i][S_IN_AREA]), theta_a=float(swf[i][S_THETA_A]),
+        theta_b=float(swf[i][S_THETA_B]))
+
+
 class SwitchingLogic:
-    """Fig. 1 for N robots. ``update(t, poses)`` once per sampling step; ``modes`` holds the
-    current LLAssignment of each robot in l-l, None for VR."""
+    """Fig. 1 for N robots, for a caller that speaks in names (the supervisor node).
+    ``update(t, poses)`` once per sampling step with {name: (x, y, theta)}; ``modes`` holds
+    the current LLAssignment of each robot in l-l, None for VR (by priority)."""
 
     def __init__(self, scenario):
-        self.sc = scenario
-        self.ref = scenario.reference.name
-        self.priority = {rb.name: rb.priority for rb in scenario.robots}
-        self.clearance = {rb.name: rb.clearance for rb in scenario.robots}
-        by_prio = sorted(scenario.robots, key=lambda rb: rb.priority)
-        self.by_priority = [rb.name for rb in by_prio]
-        # (higher, lower) per pair; checked in a fixed order so runs are deterministic
-        self.pairs = [(a.name, b.name) for i, a in enumerate(by_prio) for b in by_prio[i + 1:]]
-        self.detect2 = 4.0 * (scenario.D + scenario.d) ** 2
-        self.modes = {name: None for name in self.by_priority}
-        self._unresolved = set()
+        sc = self.sc = scenario
+        self.names = [rb.name for rb in sc.robots]
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.prio = [rb.priority for rb in sc.robots]
+        self.by_prio = sorted(range(len(self.names)), key=self.prio.__getitem__)
+        self.clearance = [rb.clearance or (0.0, 0.0) for rb in sc.robots]
+        self.design = AUTO if sc.target_design == 'auto' else FIXED
+        R = len(self.names)
+        self.mode = [VR] * R
+        self.leaders = [[-1, -1] for _ in range(R)]
+        self.swf = [[0.0] * SW_FLOATS for _ in range(R)]
+        self.swi = [[0] * SW_INTS for _ in range(R)]
+        self.unresolved = [0] * R
+        self.buffers = new_buffers(2 * R)
+        self.modes = {self.names[i]: None for i in self.by_prio}
 
     def update(self, t, poses):
         """Advance the logic to time t given every robot's pose; returns this step's events."""
-        events = []
         sc = self.sc
-        for name, asg in self.modes.items():
-            if asg is not None and t - asg.t_start >= sc.T_r - PHASE_END_TOLERANCE:
-                lf = ll_distances(poses[name], [poses[n] for n in asg.leaders], sc.D)
-                err = max(abs(a - b) for a, b in zip(lf, asg.l_desired))
-                events.append(Event(RETURN_TO_VR, t, name, asg.leaders, asg.l_desired,
-                                    asg.case, asg.design, asg.target, asg.target_in_area,
-                                    asg.theta_a, asg.theta_b, l_final=lf, l_error=err))
-                self.modes[name] = None
-        colliding = {}
-        for hi, lo in self.pairs:
-            p, q = poses[hi], poses[lo]
-            dx, dy = p[0] - q[0], p[1] - q[1]
-            if dx * dx + dy * dy - self.detect2 <= 0.0:       # eq. (5)
-                colliding.setdefault(lo, []).append(hi)
-        for lo in self.by_priority:
-            if lo not in colliding:
-                self._unresolved.discard(lo)
-                continue
-            if self.modes[lo] is not None:
-                continue
-            asg = self._assign(t, lo, colliding[lo], poses)
-            if asg is None:
-                if lo not in self._unresolved:
-                    events.append(Event(UNRESOLVED, t, lo, other=colliding[lo][0]))
-                    self._unresolved.add(lo)
-                continue
-            self._unresolved.discard(lo)
-            self.modes[lo] = asg
-            events.append(Event(SWITCH_TO_LL, t, lo, asg.leaders, asg.l_desired, asg.case,
-                                asg.design, asg.target, asg.target_in_area, asg.theta_a,
-                                asg.theta_b, other=colliding[lo][0]))
+        ev_i, ev_f, ev_n = self.buffers
+        ev_n[0] = 0
+        seen = [poses[n] for n in self.names]
+        switching_update(t, seen, self.prio, self.by_prio, self.clearance, 0, sc.D, sc.d,
+                         sc.R_bar, sc.T_r, self.design, sc.l_desired, sc.target_margin,
+                         self.mode, self.leaders, self.swf, self.swi, self.unresolved,
+                         ev_i, ev_f, ev_n)
+        if ev_n[0] == 0:
+            return []
+        if ev_n[0] > len(ev_i):
+            raise RuntimeError('switching: more events in a step than robots twice')
+        events = decode_events(self.names, ev_i, ev_f, ev_n[0])
+        for ev in events:
+            i = self.index[ev.robot]
+            if ev.kind == SWITCH_TO_LL:
+                self.modes[ev.robot] = assignment_of(self.names, i, self.leaders, self.swf,
+                                                     self.swi)
+            elif ev.kind == RETURN_TO_VR:
+                self.modes[ev.robot] = None
         return events
 
-    def leaders_for(self, lo, colliding_with, poses):
-        """The two l-l leaders of a yielding robot (see the module docstring), or None."""
-        me = poses[lo]
-
-        def dist(n):
-            return math.hypot(poses[n][0] - me[0], poses[n][1] - me[1])
-
-        chosen = sorted(colliding_with, key=dist)[:2]
-        others = [n for n in self.by_priority
-                  if self.priority[n] < self.priority[lo] and n not in chosen
-                  and dist(n) <= self.sc.R_bar]
-        chosen += sorted(others, key=dist)[:2 - len(chosen)]
-        if len(chosen) < 2:
-            return None
-        return tuple(sorted(chosen, key=self.priority.get))
-
-    def _assign(self, t, lo, colliding_with, poses):
-        sc = self.sc
-        leaders = self.leaders_for(lo, colliding_with, poses)
-        if leaders is None:
-            return None
-        l1, l2 = poses[leaders[0]], poses[leaders[1]]
-        ref = poses[self.ref]
-        me = poses[lo]
-        p3 = point_ahead(me, sc.D)
-        tg = formation_target(ref, self.clearance[lo])
-        center, other = (l1, l2) if leaders[0] == self.ref else (
-            (l2, l1) if leaders[1] == self.ref else (l1, l2))
-        case, theta_a, theta_b = target_case(center, me, other, tg)
-        design = sc.target_design
-        target = None
-        if design == 'fixed':
-            target = target_point(l1, l2, sc.l_desired, p3)
-            if target is None:
-                design = 'auto-fallback'
-        if target is None:
-            tg_ahead = point_ahead(tg, sc.D)
-            target = auto_target(ref, l1, l2, p3, tg_ahead, sc.R_bar,
-                                 2.0 * (sc.D + sc.d) + sc.D, sc.target_margin)
-            if target is None:
-                return None
-            l_desired = (math.dist(target, l1[:2]), math.dist(target, l2[:2]))
-        else:
-            l_desired = tuple(sc.l_desired)
-        inside = in_accessible_area(target, ref, l1, l2, p3, sc.R_bar)
-        return LLAssignment(lo, leaders, l_desired, t, case, design, target, inside,
-                            theta_a, theta_b)

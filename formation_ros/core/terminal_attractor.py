@@ -8,6 +8,8 @@ x^(p/q) = (x^(1/q))^p = sign(x)^p |x|^(p/q), defined because q is odd (Propositi
 
 import math
 
+from .jit import jitable
+
 
 class AttractorExponentError(ValueError):
     """(p, q) outside Omega = {(p, q) | p < q, q odd} (eq. A7)."""
@@ -28,6 +30,7 @@ def check_exponent(p, q, name='attractor'):
             'an even root of a negative error is not real')
 
 
+@jitable
 def real_power(x, p, q):
     """x^(p/q) as a real number: sign(x)^p |x|^(p/q) (the real q-th root, raised to p)."""
     if x == 0.0:
@@ -38,6 +41,7 @@ def real_power(x, p, q):
     return mag
 
 
+@jitable
 def attractor_gain(z0, T_r, p, q):
     """alpha such that z = l_d - l reaches 0 exactly at T_r (eq. A5 solved for alpha).
 
@@ -47,7 +51,7 @@ def attractor_gain(z0, T_r, p, q):
     alpha_i = sign(z0) |z0|^(1/3) / (T_r / 3).
     """
     if T_r <= 0.0:
-        raise ValueError(f'T_r: the reaching time must be positive, got {T_r}')
+        raise ValueError('T_r: the reaching time must be positive')
     s = 1.0 - p / q
     mag = abs(z0) ** s / (s * T_r)
     if p % 2 == 0 and z0 < 0.0:
@@ -55,6 +59,7 @@ def attractor_gain(z0, T_r, p, q):
     return mag
 
 
+@jitable
 def attractor_rate(z, z0, alpha, p, q):
     """Eq. (17): the commanded l_dot = alpha (l_d - l)^(p/q) for error z = l_d - l.
 
@@ -67,6 +72,7 @@ def attractor_rate(z, z0, alpha, p, q):
     return alpha * real_power(z, p, q)
 
 
+@jitable
 def attractor_solution(z0, t, T_r, p, q):
     """The closed-form error z(t) of (A4)/(A6): eq. (20) for (p, q) = (2, 3); 0 after T_r."""
     if t >= T_r:

@@ -6,6 +6,8 @@ on the reference tracks it with that clearance.
 
 import math
 
+from .jit import jitable
+
 
 class SingularClearanceError(ValueError):
     """l = 0 makes B_v singular (det B_v = l): the VR law (9) is not defined."""
@@ -20,6 +22,7 @@ def check_clearance(r, l, name='clearance'):
             f'{name}: l = 0 makes B_v singular (det B_v = l, eq. 7); choose l != 0')
 
 
+@jitable
 def virtual_robot_pose(pose, r, l):
     """Eq. (6): the VR of a follower at ``pose``; its heading is the follower's."""
     x, y, theta = pose
@@ -27,18 +30,21 @@ def virtual_robot_pose(pose, r, l):
     return (x - r * s + l * c, y + r * c + l * s, theta)
 
 
+@jitable
 def follower_pose_for(vr_position, theta, r, l):
     """Inverse of eq. (6): where a follower of heading theta stands, its VR at ``vr_position``."""
     c, s = math.cos(theta), math.sin(theta)
     return (vr_position[0] + r * s - l * c, vr_position[1] - r * c - l * s, theta)
 
 
+@jitable
 def vr_input_matrix(theta, r, l):
     """Eq. (7): B_v, with z_v_dot = B_v u; det B_v = l."""
     c, s = math.cos(theta), math.sin(theta)
     return ((c, -r * c - l * s), (s, -r * s + l * c))
 
 
+@jitable
 def virtual_robot_rates(pose, u, r, l):
     """Eq. (7): (x_v_dot, y_v_dot, theta_v_dot) for input u = (v, omega)."""
     (b11, b12), (b21, b22) = vr_input_matrix(pose[2], r, l)
@@ -46,12 +52,14 @@ def virtual_robot_rates(pose, u, r, l):
     return (b11 * v + b12 * omega, b21 * v + b22 * omega, omega)
 
 
+@jitable
 def formation_error(pose, reference_pose, r, l):
     """Eq. (8): z_e = z_v - z_r, the VR's position error against the reference."""
     xv, yv, _ = virtual_robot_pose(pose, r, l)
     return (xv - reference_pose[0], yv - reference_pose[1])
 
 
+@jitable
 def vr_tracking_control(pose, reference_pose, v_r, r, l, gain):
     """Eq. (9): u = B_v^-1 (b_r v_r - lambda z_e), with lambda = diag(gain).
 

@@ -38,7 +38,7 @@ class FollowerNode(RobotNode):
         period = sc.dt if self.lockstep else 1.0 / sc.rate
         self.ctrl = FollowerController(sc, self.robot, dt=period)
         self.monitor = ControllerMonitor(self.robot)
-        self.hold = InputHold(sc.input_timeout)
+        self.hold = InputHold(sc.input_timeout, [rb.name for rb in sc.robots])
         self.ref = sc.reference.name
         self.rejects = RejectCounter(self)
         self.own = {}               # lockstep: stamp -> own state

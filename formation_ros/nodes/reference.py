@@ -4,7 +4,8 @@ teleop Twist. One command per odometry message, stamped like it (lockstep-friend
 from geometry_msgs.msg import Twist
 
 from ..core.kinematics import finite_command
-from ..core.limits import limit_command, limits_active
+from ..core.limits import actuator_limits, apply_limits
+from ..core.reference import reference_command
 from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .common import run_node
@@ -65,19 +66,21 @@ class ReferenceNode(RobotNode):
     def drive(self, ns):
         if self.t0 is None:
             self.t0 = ns
+        sc = self.sc
+        dt = sc.dt if sc.mode == 'lockstep' else 1.0 / sc.rate
+        limits = actuator_limits(sc)
         if self.cfg['source'] == 'path':
-            v, w = self.sc.path.command((ns - self.t0) * 1e-9)
+            path = sc.path
+            v, w = reference_command(path.code, path.u_r, path.sine_amplitude,
+                                     path.sine_period, (ns - self.t0) * 1e-9, self.previous,
+                                     dt, limits)
         else:
             now = self.get_clock().now().nanoseconds
             if self.teleop is None or (now - self.teleop[0]) * 1e-9 > self.cfg['teleop_timeout']:
-                v, w = 0.0, 0.0
+                u = (0.0, 0.0)
             else:
-                v, w = self.teleop[1]
-        sc = self.sc
-        if limits_active(sc):
-            dt = sc.dt if sc.mode == 'lockstep' else 1.0 / sc.rate
-            (v, w), _ = limit_command((v, w), self.previous, dt, sc.v_max, sc.omega_max,
-                                      sc.accel_max, sc.alpha_max)
+                u = self.teleop[1]
+            (v, w), _ = apply_limits(u, self.previous, dt, limits)
         self.previous = (v, w)
         self.publish_cmd(ns, v, w)
 

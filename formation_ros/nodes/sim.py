@@ -19,7 +19,8 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
-from ..core.kinematics import actuate, rk4_step
+from ..core.limits import actuator_limits
+from ..core.robot_model import MODELS, model_step
 from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
 from . import node_params, qos
@@ -47,6 +48,8 @@ class SimNode(Node):
         self.lockstep = sc.mode == 'lockstep'
         self.dt = sc.dt if self.lockstep else 1.0 / sc.rate
         self.steps = int(round(sc.duration / self.dt))
+        self.model = MODELS[sc.robot_model]
+        self.limits = actuator_limits(sc)
         self.k = 0
         self.started = False
         self.end = Future()         # done with the step count when the run is (spin on it)
@@ -160,9 +163,8 @@ class SimNode(Node):
 
     def integrate(self, commands):
         for n in self.names:
-            u, _ = actuate(commands[n], self.applied[n], self.dt, self.sc)
-            self.pose[n] = rk4_step(self.pose[n], u, self.dt)
-            self.applied[n] = u
+            self.pose[n], self.applied[n], _ = model_step(
+                self.model, self.pose[n], commands[n], self.applied[n], self.dt, self.limits)
 
     def advance(self):
         commands, self.pending = self.pending, {}

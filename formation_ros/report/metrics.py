@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from ..core.virtual_robot import formation_error
+from ..core.metrics import (final_formation_errors, metrics_update, new_accumulators,
+                            summarize)
 
 
 def as_arrays(trajectory):
@@ -23,34 +24,18 @@ def relative_rl(ref, pose):
 
 
 def compute_metrics(params, trajectory, events):
-    """The metrics block of the JSON contract, from every recorded step."""
-    t, names, poses = as_arrays(trajectory)
-    min_pair, worst = {}, (np.inf, '', 0.0)
-    for i, a in enumerate(names):
-        for j in range(i + 1, len(names)):
-            b = names[j]
-            d = np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T)
-            k = int(np.argmin(d))
-            min_pair[f'{a}-{b}'] = float(d[k])
-            if d[k] < worst[0]:
-                worst = (float(d[k]), f'{a}-{b}', float(t[k]))
-    max_range, final = {}, {}
-    for i, n in enumerate(names[1:], 1):
-        max_range[n] = float(np.max(np.hypot(*(poses[i, :, :2] - poses[0, :, :2]).T)))
-        r, l = params[f'{n}.clearance']
-        final[n] = float(np.hypot(*formation_error(poses[i, -1], poses[0, -1], r, l)))
-    ll_err = [e['l_error'] for e in events if e['kind'] == 'return_to_vr']
-    return {
-        'min_distance': {'value': worst[0], 'pair': worst[1], 't': worst[2]},
-        'min_distance_by_pair': min_pair,
-        'max_distance_from_reference': max_range,
-        'final_formation_error': final,
-        'switches': sum(e['kind'] == 'switch_to_ll' for e in events),
-        'unresolved': sum(e['kind'] == 'unresolved' for e in events),
-        'll_target_error_max': max(ll_err) if ll_err else None,
-        'physical_contact': worst[0] <= 2.0 * params['D'],
-        'within_range': all(v <= params['R_bar'] for v in max_range.values()),
-    }
+    """The metrics block of the JSON contract from every recorded instant, folded by the
+    accumulator the engine uses (core.metrics); a bag has no step counters."""
+    names = list(trajectory['robots'])
+    poses = [trajectory['robots'][n] for n in names]
+    min_pair, max_range = new_accumulators(len(names))
+    for k, t in enumerate(trajectory['t']):
+        metrics_update(t, [p[k] for p in poses], 0, min_pair, max_range)
+    clearance = [(0.0, 0.0)] + [params[f'{n}.clearance'] for n in names[1:]]
+    final = [0.0] * len(names)
+    if trajectory['t']:
+        final_formation_errors([p[-1] for p in poses], 0, clearance, final)
+    return summarize(names, params['D'], params['R_bar'], events, min_pair, max_range, final)
 
 
 def communication_check(run, baseline):

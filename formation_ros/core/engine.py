@@ -1,0 +1,155 @@
+"""The offline engine: many starts of one scenario advanced by ``step.run_samples``, compiled
+with numba (the nodes run the same functions as Python). A single run is a batch of one.
+
+Compiled code is cached on disk (``cache_dir()``: one folder per text of the core, so an
+edited core never runs stale code); ``FORMATION_JIT=0`` runs the very same functions as
+Python instead (slow; for checking that both agree).
+"""
+
+import hashlib
+import math
+import os
+import pathlib
+
+import numpy as np
+
+from . import step
+from .events import EV_FLOATS, EV_INTS
+from .follower import CTL_FLOATS, FILTERS
+from .jit import JITABLE
+from .metrics import COUNTS, summarize
+from .robot_model import MODELS
+from .switching import AUTO, FIXED, SW_FLOATS, SW_INTS, VR, decode_events
+
+CORE = pathlib.Path(__file__).resolve().parent
+_COMPILED = None
+
+
+def cache_dir():
+    """Where numba keeps the compiled engine: keyed by a hash of every core source file
+    (numba itself checks only the file of the function it compiles, not what it calls)."""
+    digest = hashlib.sha256()
+    for path in sorted(CORE.glob('*.py')):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    root = os.environ.get('FORMATION_CACHE') or os.path.join(
+        os.environ.get('XDG_CACHE_HOME') or os.path.expanduser('~/.cache'), 'formation_ros')
+    return os.path.join(root, 'numba-' + digest.hexdigest()[:16])
+
+
+def jit_enabled():
+    return os.environ.get('FORMATION_JIT', '1') != '0'
+
+
+def kernel():
+    """``run_samples``, compiled (loaded from the cache when it is there)."""
+    global _COMPILED
+    if not jit_enabled():
+        return step.run_samples
+    if _COMPILED is None:
+        os.environ.setdefault('NUMBA_CACHE_DIR', cache_dir())
+        import numba
+        from numba.extending import register_jitable
+        for fn in JITABLE:
+            register_jitable(fn)
+        _COMPILED = numba.njit(cache=True, nogil=True)(step.run_samples)
+    return _COMPILED
+
+
+def parameters(sc, record_every):
+    """(pf, pi, prio, by_prio, clearance) of a Scenario for run_samples."""
+    pf = np.zeros(step.PF_SIZE)
+    u_r = sc.path.u_r
+    for index, value in ((step.P_D, sc.D), (step.P_d, sc.d), (step.P_R_BAR, sc.R_bar),
+                         (step.P_T_R, sc.T_r), (step.P_GAIN0, sc.gain[0]),
+                         (step.P_GAIN1, sc.gain[1]), (step.P_LD0, sc.l_desired[0]),
+                         (step.P_LD1, sc.l_desired[1]), (step.P_MARGIN, sc.target_margin),
+                         (step.P_SINGULAR, sc.singular_threshold),
+                         (step.P_V_BOUND, sc.v_bound), (step.P_OMEGA_BOUND, sc.omega_bound),
+                         (step.P_V_MAX, sc.v_max), (step.P_OMEGA_MAX, sc.omega_max),
+                         (step.P_ACCEL_MAX, sc.accel_max), (step.P_ALPHA_MAX, sc.alpha_max),
+                         (step.P_INPUT_TIMEOUT, sc.input_timeout), (step.P_DT, sc.dt),
+                         (step.P_U_R0, u_r[0]), (step.P_U_R1, u_r[1]),
+                         (step.P_SINE_AMPLITUDE, sc.path.sine_amplitude),
+                         (step.P_SINE_PERIOD, sc.path.sine_period)):
+        pf[index] = value
+    pi = np.zeros(step.PI_SIZE, dtype=np.int64)
+    pi[step.I_P], pi[step.I_Q] = sc.p, sc.q
+    pi[step.I_DESIGN] = AUTO if sc.target_design == 'auto' else FIXED
+    pi[step.I_PATH] = sc.path.code
+    pi[step.I_STEPS] = sc.steps
+    pi[step.I_RECORD_EVERY] = record_every
+    pi[step.I_FILTER] = FILTERS[sc.safety_filter]
+    pi[step.I_MODEL] = MODELS[sc.robot_model]
+    prio = np.array([rb.priority for rb in sc.robots], dtype=np.int64)
+    by_prio = np.argsort(prio, kind='stable').astype(np.int64)
+    clearance = np.array([rb.clearance or (0.0, 0.0) for rb in sc.robots], dtype=float)
+    return pf, pi, prio, by_prio, clearance
+
+
+def new_state(R, starts, event_rows, traj_rows):
+    """The arrays of run_samples for the start poses ``starts`` (S, R, 3)."""
+    S = len(starts)
+    f, i8 = np.float64, np.int64
+    ctl = np.zeros((S, R, CTL_FLOATS))
+    ctl[:, :, 0] = math.nan
+    min_pair = np.zeros((S, R * (R - 1) // 2, 2))
+    min_pair[:, :, 0] = math.inf
+    return dict(
+        pose=np.array(starts, dtype=f).reshape(S, R, 3), applied=np.zeros((S, R, 2)),
+        obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)), mode=np.full((S, R), VR, i8),
+        leaders=np.full((S, R, 2), -1, i8), swf=np.zeros((S, R, SW_FLOATS)),
+        swi=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
+        active=np.zeros((S, R, 4), i8), held_t=np.full((S, R, R), -math.inf),
+        held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
+        counts=np.zeros((S, len(COUNTS)), i8), final=np.zeros((S, R)),
+        ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
+        ev_n=np.zeros((S, 1), i8), traj_t=np.zeros((S, traj_rows)),
+        traj=np.zeros((S, traj_rows, R, 3)), traj_mode=np.zeros((S, traj_rows, R), i8),
+        traj_n=np.zeros((S, 1), i8))
+
+
+ORDER = ('pose', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unresolved', 'ctl',
+         'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts', 'final', 'ev_i', 'ev_f',
+         'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
+
+
+def simulate(sc, starts, record_every=None, event_rows=64):
+    """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
+    'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
+    (recorded every ``record_every`` steps and at the end; None: only start and end)."""
+    names = [rb.name for rb in sc.robots]
+    R = len(names)
+    every = record_every or max(sc.steps, 1)
+    traj_rows = sc.steps // every + 2
+    prm = parameters(sc, every)
+    run = kernel()
+    starts = np.asarray(starts, dtype=float).reshape(-1, R, 3)
+    state = new_state(R, starts, event_rows, traj_rows)
+    run(*prm, *(state[k] for k in ORDER))
+    over = np.nonzero(state['ev_n'][:, 0] > event_rows)[0]
+    if len(over):               # more events than rows: those samples again, with room
+        rows = int(state['ev_n'][over, 0].max())
+        again = new_state(R, starts[over], rows, traj_rows)
+        run(*prm, *(again[k] for k in ORDER))
+        for k in ORDER:
+            if k in ('ev_i', 'ev_f'):
+                continue
+            state[k][over] = again[k]
+        state['ev_rows_extra'] = dict(zip(over.tolist(), zip(again['ev_i'], again['ev_f'])))
+    out = []
+    extra = state.get('ev_rows_extra', {})
+    for s in range(len(starts)):
+        ev_i, ev_f = extra.get(s, (state['ev_i'][s], state['ev_f'][s]))
+        events = decode_events(names, ev_i, ev_f, int(state['ev_n'][s, 0]))
+        dicts = [e.as_dict() for e in events]
+        metrics = summarize(names, sc.D, sc.R_bar, dicts, state['min_pair'][s],
+                            state['max_range'][s], state['final'][s], state['counts'][s])
+        n = int(state['traj_n'][s, 0])
+        traj = {'t': state['traj_t'][s, :n].tolist(),
+                'robots': {nm: state['traj'][s, :n, i].tolist() for i, nm in enumerate(names)},
+                'mode': {nm: ['ll' if m else 'vr' for m in state['traj_mode'][s, :n, i]]
+                         for i, nm in enumerate(names)}}
+        out.append({'events': events, 'event_dicts': dicts, 'metrics': metrics,
+                    'trajectory': traj})
+    return out

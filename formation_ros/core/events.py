@@ -1,0 +1,41 @@
+"""Events as the engine writes them: rows of two buffers (ints and floats) that the nodes and
+the runner turn into ``switching.Event`` objects. One writer (``emit``) for every kind."""
+
+from .jit import jitable
+
+SWITCH_TO_LL = 'switch_to_ll'
+RETURN_TO_VR = 'return_to_vr'
+UNRESOLVED = 'unresolved'
+KINDS = (SWITCH_TO_LL, RETURN_TO_VR, UNRESOLVED, 'singular', 'saturated', 'limited',
+         'input_lost', 'resumed')
+(K_SWITCH, K_RETURN, K_UNRESOLVED, K_SINGULAR, K_SATURATED, K_LIMITED, K_INPUT_LOST,
+ K_RESUMED) = range(8)
+
+# int columns: kind, robot, leader 1, leader 2, other (a robot, or a status for input_lost),
+# case, design, target_in_area
+EI_KIND, EI_ROBOT, EI_L1, EI_L2, EI_OTHER, EI_CASE, EI_DESIGN, EI_IN_AREA = range(8)
+EV_INTS = 8
+# float columns: t, l_desired (2), target (2), theta_a, theta_b, l_final (2), l_error
+EF_T, EF_LD0, EF_LD1, EF_TX, EF_TY, EF_THETA_A, EF_THETA_B, EF_LF0, EF_LF1, EF_LERR = range(10)
+EV_FLOATS = 10
+
+
+@jitable
+def emit(ev_i, ev_f, ev_n, kind, t, robot, other):
+    """Append an event (kind, t, robot, other); returns its row, or -1 when the buffers are
+    full (``ev_n[0]`` still counts it, so the caller can run again with room for all)."""
+    row = ev_n[0]
+    ev_n[0] = row + 1
+    if row >= len(ev_i):
+        return -1
+    ev_i[row][EI_KIND] = kind
+    ev_i[row][EI_ROBOT] = robot
+    ev_i[row][EI_OTHER] = other
+    ev_f[row][EF_T] = t
+    return row
+
+
+def new_buffers(rows):
+    """Event buffers as lists (for Python callers; the engine uses numpy arrays)."""
+    return ([[-1] * EV_INTS for _ in range(rows)], [[0.0] * EV_FLOATS for _ in range(rows)],
+            [0])

@@ -1,0 +1,78 @@
+"""The metrics of a run, accumulated step by step (jitable; the engine, the batch and the
+report of a bag all use ``metrics_update`` and ``summarize``).
+
+``min_pair[p]`` = (rho, t) of the closest approach of pair p (pairs in the scenario's robot
+order, a before b), ``max_range[i]`` = (rho, t) of follower i's farthest distance from the
+reference (eq. 4 throughout; the first instant of an extreme is kept).
+"""
+
+import math
+
+from .collision import robot_pairs
+from .events import RETURN_TO_VR, SWITCH_TO_LL, UNRESOLVED
+from .jit import jitable, norm2
+from .virtual_robot import formation_error
+
+COUNTS = ('rejected_commands', 'singular_steps', 'no_link_steps', 'saturated_steps',
+          'limited_steps')
+N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED = range(5)
+
+
+@jitable
+def metrics_update(t, poses, ref, min_pair, max_range):
+    """Fold one instant's poses into the closest approaches and farthest ranges."""
+    R = len(poses)
+    p = 0
+    for a in range(R):
+        for b in range(a + 1, R):
+            rho = norm2(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1])
+            if rho < min_pair[p][0]:
+                min_pair[p][0] = rho
+                min_pair[p][1] = t
+            p += 1
+    for n in range(R):
+        if n != ref:
+            rho = norm2(poses[n][0] - poses[ref][0], poses[n][1] - poses[ref][1])
+            if rho > max_range[n][0]:
+                max_range[n][0] = rho
+                max_range[n][1] = t
+
+
+@jitable
+def final_formation_errors(poses, ref, clearance, out):
+    """|z_e| (eq. 8) of every follower at the last instant, into ``out``."""
+    for n in range(len(poses)):
+        if n != ref:
+            ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
+            out[n] = norm2(ex, ey)
+
+
+def new_accumulators(R):
+    """(min_pair, max_range) before the first instant, as lists."""
+    return ([[math.inf, 0.0] for _ in range(R * (R - 1) // 2)],
+            [[0.0, 0.0] for _ in range(R)])
+
+
+def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None):
+    """The metrics block of the JSON contract (README), with the verdicts a reader checks
+    first; ``events`` as dicts, ``final`` the |z_e| per robot index, ``counts`` the step
+    counters of COUNTS (a run has them, a bag does not)."""
+    keys = [f'{a}-{b}' for a, b in robot_pairs(names)]
+    worst = min(range(len(keys)), key=lambda p: min_pair[p][0])
+    followers = range(1, len(names))
+    ll_errors = [e['l_error'] for e in events if e['kind'] == RETURN_TO_VR]
+    out = {
+        'min_distance': {'value': float(min_pair[worst][0]), 'pair': keys[worst],
+                         't': float(min_pair[worst][1])},
+        'min_distance_by_pair': {k: float(min_pair[p][0]) for p, k in enumerate(keys)},
+        'max_distance_from_reference': {names[i]: float(max_range[i][0]) for i in followers},
+        'final_formation_error': {names[i]: float(final[i]) for i in followers},
+        'switches': sum(e['kind'] == SWITCH_TO_LL for e in events),
+        'unresolved': sum(e['kind'] == UNRESOLVED for e in events),
+        'll_target_error_max': max(ll_errors) if ll_errors else None,
+        'physical_contact': bool(min_pair[worst][0] <= 2.0 * D),
+        'within_range': all(max_range[i][0] <= R_bar for i in followers),
+    }
+    if counts is not None:
+        out.update({k: int(counts[i]) for i, k in enumerate(COUNTS)})
+    return out

@@ -1,0 +1,142 @@
+"""One run, step by step: what the node graph does, in the same order and on the same floats
+(jitable: the engine compiles ``run_samples``; run as Python it is the same text).
+
+Each step: observe every pose (headings as they arrive through a quaternion), run the
+switching logic (Fig. 1), fold the metrics, compute each robot's command from what reaches it
+(the reference and, in l-l, the leaders while within R_bar, held for input_timeout), step
+every robot with its model. The odometry twist a robot reports is the command it applied
+during the previous step (zero before the first).
+
+Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3), ``applied``
+and ``cmd`` (R, 2), the switching state (``switching.py``), the controller state ``ctl``
+(R, CTL_FLOATS), the monitor's ``active`` (R, 4), the hold ``held_t`` (R, R) and ``held``
+(R, R, 4), the metrics (``metrics.py``), ``counts`` (5,), ``final`` (R,), the events, the
+trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R), ``traj_n`` (1,).
+"""
+
+from .collision import robot_distance
+from .follower import follower_command, hold_fresh, hold_put, monitor_update, ST_OK
+from .jit import jitable
+from .kinematics import wire_heading
+from .metrics import (N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
+                      final_formation_errors, metrics_update)
+from .reference import reference_command
+from .robot_model import model_step
+from .switching import LL, S_LD0, S_LD1, S_T0, switching_update
+from .timebase import step_time
+
+# the scenario's numbers, in the float vector ``pf`` and the integer vector ``pi``
+(P_D, P_d, P_R_BAR, P_T_R, P_GAIN0, P_GAIN1, P_LD0, P_LD1, P_MARGIN, P_SINGULAR, P_V_BOUND,
+ P_OMEGA_BOUND, P_V_MAX, P_OMEGA_MAX, P_ACCEL_MAX, P_ALPHA_MAX, P_INPUT_TIMEOUT, P_DT, P_U_R0,
+ P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD) = range(22)
+PF_SIZE = 22
+I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL = range(8)
+PI_SIZE = 8
+
+
+@jitable
+def _pose(a, n):
+    return (a[n][0], a[n][1], a[n][2])
+
+
+@jitable
+def _relay(held_t, held, obs, applied, n, m, t, R_bar):
+    """Robot m's state reaches follower n while the two are within R_bar."""
+    if robot_distance(obs[n], obs[m]) <= R_bar:
+        hold_put(held_t, held, m, t, _pose(obs, m), applied[m][0])
+
+
+@jitable
+def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,
+               swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts, final,
+               ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+    """Run one sample from its state to the end (module docstring)."""
+    R = len(by_prio)
+    ref = 0
+    D, d, R_bar, T_r, dt = pf[P_D], pf[P_d], pf[P_R_BAR], pf[P_T_R], pf[P_DT]
+    gain = (pf[P_GAIN0], pf[P_GAIN1])
+    l_fixed = (pf[P_LD0], pf[P_LD1])
+    u_r = (pf[P_U_R0], pf[P_U_R1])
+    limits = (pf[P_V_MAX], pf[P_OMEGA_MAX], pf[P_ACCEL_MAX], pf[P_ALPHA_MAX])
+    timeout = pf[P_INPUT_TIMEOUT]
+    p, q, steps, every = pi[I_P], pi[I_Q], pi[I_STEPS], pi[I_RECORD_EVERY]
+    for k in range(steps + 1):
+        t = step_time(k, dt)
+        for n in range(R):
+            obs[n][0] = pose[n][0]
+            obs[n][1] = pose[n][1]
+            obs[n][2] = wire_heading(pose[n][2])
+        switching_update(t, obs, prio, by_prio, clearance, ref, D, d, R_bar, T_r,
+                         pi[I_DESIGN], l_fixed, pf[P_MARGIN], mode, leaders, swf, swi,
+                         unresolved, ev_i, ev_f, ev_n)
+        metrics_update(t, obs, ref, min_pair, max_range)
+        if k % every == 0 or k == steps:
+            row = traj_n[0]
+            if row < len(traj_t):
+                traj_t[row] = t
+                for n in range(R):
+                    traj[row][n][0] = obs[n][0]
+                    traj[row][n][1] = obs[n][1]
+                    traj[row][n][2] = obs[n][2]
+                    traj_mode[row][n] = mode[n]
+            traj_n[0] = row + 1
+        if k == steps:
+            break
+        u = reference_command(pi[I_PATH], u_r, pf[P_SINE_AMPLITUDE], pf[P_SINE_PERIOD], t,
+                              (applied[ref][0], applied[ref][1]), dt, limits)
+        cmd[ref][0] = u[0]
+        cmd[ref][1] = u[1]
+        for n in range(1, R):
+            ll = mode[n] == LL
+            a, b = leaders[n][0], leaders[n][1]
+            _relay(held_t[n], held[n], obs, applied, n, ref, t, R_bar)
+            if ll:
+                if a != ref:
+                    _relay(held_t[n], held[n], obs, applied, n, a, t, R_bar)
+                if b != ref:
+                    _relay(held_t[n], held[n], obs, applied, n, b, t, R_bar)
+            has_ref = hold_fresh(held_t[n], ref, t, timeout)
+            has_leaders = ll and hold_fresh(held_t[n], a, t, timeout) and \
+                hold_fresh(held_t[n], b, t, timeout)
+            hn = held[n]
+            v, w, status, singular, saturated, limited, _ = follower_command(
+                ctl[n], _pose(obs, n), has_ref, _pose(hn, ref), hn[ref][3], ll, has_leaders,
+                (_pose(hn, a), _pose(hn, b)), (hn[a][3], hn[b][3]),
+                (swf[n][S_LD0], swf[n][S_LD1]), swf[n][S_T0], (clearance[n][0],
+                                                               clearance[n][1]),
+                gain, D, p, q, T_r, pf[P_SINGULAR], pi[I_FILTER], pf[P_V_BOUND],
+                pf[P_OMEGA_BOUND], dt, limits)
+            if status != ST_OK:
+                counts[N_NO_LINK] += 1
+            if singular:
+                counts[N_SINGULAR] += 1
+            if saturated:
+                counts[N_SATURATED] += 1
+            if limited:
+                counts[N_LIMITED] += 1
+            monitor_update(active[n], t, n, status, singular, saturated, limited, ev_i, ev_f,
+                           ev_n)
+            cmd[n][0] = v
+            cmd[n][1] = w
+        for n in range(R):
+            nxt, u, ok = model_step(pi[I_MODEL], _pose(pose, n), (cmd[n][0], cmd[n][1]),
+                                    (applied[n][0], applied[n][1]), dt, limits)
+            if not ok:
+                counts[N_REJECTED] += 1
+            pose[n][0] = nxt[0]
+            pose[n][1] = nxt[1]
+            pose[n][2] = nxt[2]
+            applied[n][0] = u[0]
+            applied[n][1] = u[1]
+    final_formation_errors(obs, ref, clearance, final)
+
+
+def run_samples(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,
+                swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts, final,
+                ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+    """run_sample for each sample s of arrays with a leading sample axis."""
+    for s in range(len(pose)):
+        run_sample(pf, pi, prio, by_prio, clearance, pose[s], applied[s], obs[s], cmd[s],
+                   mode[s], leaders[s], swf[s], swi[s], unresolved[s], ctl[s], active[s],
+                   held_t[s], held[s], min_pair[s], max_range[s], counts[s], final[s],
+                   ev_i[s], ev_f[s], ev_n[s], traj_t[s], traj[s], traj_mode[s], traj_n[s])

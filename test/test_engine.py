@@ -1,0 +1,86 @@
+"""The compiled engine against the scalar runner it replaced, and against itself as Python.
+
+``data/runner_oracle.json`` holds the events and metrics of 340 runs of the runner of commit
+c453f3a (the engine before the step pipeline; ``data/make_runner_oracle.py`` says how it was
+made): paper_inside and paper_outside (fixed and automatic P_x), actuator limits, a short
+communication range (lost input, unresolved collisions) and six followers.
+"""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from formation_ros.core import engine
+from formation_ros.core.scenario import read_parameter_file, scenario_from_parameters
+
+from conftest import config_path
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TOL = 1e-9
+
+
+def oracle_cases():
+    with open(os.path.join(HERE, 'data', 'runner_oracle.json'), encoding='utf-8') as f:
+        return json.load(f)['cases']
+
+
+def close(a, b, path=''):
+    """Equal structures: numbers to TOL, everything else exactly; returns the first path
+    that differs, or None."""
+    if isinstance(a, dict):
+        if set(a) != set(b):
+            return f'{path} keys {sorted(set(a) ^ set(b))}'
+        for k in a:
+            bad = close(a[k], b[k], f'{path}.{k}')
+            if bad:
+                return bad
+        return None
+    if isinstance(a, (list, tuple)):
+        if len(a) != len(b):
+            return f'{path} length {len(a)} against {len(b)}'
+        for i, (x, y) in enumerate(zip(a, b)):
+            bad = close(x, y, f'{path}[{i}]')
+            if bad:
+                return bad
+        return None
+    if isinstance(a, float) and not isinstance(b, bool) and isinstance(b, (int, float)):
+        if math.isinf(a) or math.isinf(b):
+            return None if a == b else f'{path}: {a} against {b}'
+        return None if abs(a - b) <= TOL * max(1.0, abs(b)) else f'{path}: {a!r} against {b!r}'
+    return None if a == b else f'{path}: {a!r} against {b!r}'
+
+
+@pytest.mark.parametrize('case', oracle_cases(), ids=lambda c: c['name'])
+def test_engine_equals_the_scalar_runner_per_sample(case):
+    flat = read_parameter_file(config_path(case['config']))
+    flat.update(case['overrides'])
+    sc = scenario_from_parameters(flat)
+    names = [rb.name for rb in sc.robots]
+    starts = [[s['starts'][f'{n}.pose'] if f'{n}.pose' in s['starts'] else list(
+        sc.robot(n).pose) for n in names] for s in case['samples']]
+    got = engine.simulate(sc, starts)
+    bad = []
+    for i, (res, want) in enumerate(zip(got, case['samples'])):
+        metrics = {k: v for k, v in res['metrics'].items()
+                   if k in want['metrics']}
+        diff = close(res['event_dicts'], want['events'], 'events') or close(
+            metrics, want['metrics'], 'metrics')
+        if diff:
+            bad.append(f'sample {i}: {diff}')
+    assert not bad, f"{len(bad)} of {len(got)} samples differ; first: {bad[:3]}"
+
+
+def test_compiled_equals_the_same_functions_run_as_python(monkeypatch):
+    sc = scenario_from_parameters(dict(read_parameter_file(config_path('paper_inside')),
+                                       dt=0.01, duration=3.0))
+    starts = [[list(rb.pose) for rb in sc.robots]]
+    compiled = engine.simulate(sc, starts, record_every=1)[0]
+    monkeypatch.setenv('FORMATION_JIT', '0')
+    python = engine.simulate(sc, starts, record_every=1)[0]
+    assert compiled['event_dicts'] == python['event_dicts']
+    assert compiled['metrics'] == python['metrics']
+    np.testing.assert_array_equal(compiled['trajectory']['robots']['follower2'],
+                                  python['trajectory']['robots']['follower2'])
