@@ -51,7 +51,9 @@ def kernel():
         import numba
         from numba.extending import register_jitable
         for fn in JITABLE:
-            register_jitable(fn)
+            # no reference counting: the core's functions never allocate, and the atomic
+            # increments of every array view passed on cost half the step (docs/performance.md)
+            register_jitable(_nrt=False)(fn)
         _COMPILED = numba.njit(cache=True, nogil=True)(step.run_samples)
     return _COMPILED
 

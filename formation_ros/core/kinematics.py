@@ -43,11 +43,9 @@ def rk4_step(pose, u, dt):
     c4, s4 = math.cos(th4), math.sin(th4)
     # stages 2 and 3 see the same heading because theta_dot = omega does not depend on x, y
     k = dt * v / 6.0
-    return (
-        x + k * (c1 + 4.0 * c2 + c4),
-        y + k * (s1 + 4.0 * s2 + s4),
-        math.atan2(math.sin(th4), math.cos(th4)),
-    )
+    if th4 > math.pi or th4 <= -math.pi:
+        th4 = math.atan2(s4, c4)        # wrapped only when it left (-pi, pi]: atan2 is dear
+    return (x + k * (c1 + 4.0 * c2 + c4), y + k * (s1 + 4.0 * s2 + s4), th4)
 
 
 @jitable
@@ -70,7 +68,8 @@ def wire_heading(yaw):
     The offline runner passes headings through this so that it sees the very floats the
     node graph sees, and the two agree to the last bits.
     """
-    return quaternion_to_yaw(*yaw_to_quaternion(yaw))
+    qx, qy, qz, qw = yaw_to_quaternion(yaw)
+    return quaternion_to_yaw(qx, qy, qz, qw)
 
 
 @jitable

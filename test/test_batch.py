@@ -1,0 +1,90 @@
+"""The batch: the same rows whatever runs it (a local cluster, or a scheduler and two workers
+started as processes of their own, as on other machines), quiet when not on a terminal, and
+its confidence bound."""
+
+import json
+import math
+import os
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from formation_ros.batch import contact_rate_bound, run_batch
+
+from conftest import ROOT, config_path
+
+BIN = os.path.dirname(sys.executable)
+OVER = [('dt', 0.002), ('duration', 6.0)]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope='module')
+def local():
+    return run_batch(config_path('paper_inside'), 24, 5, overrides=OVER, jobs=2, chunk=5,
+                     progress=False)
+
+
+def test_a_scheduler_and_two_worker_processes_give_the_local_rows(local, tmp_path):
+    port = free_port()
+    addr = f'tcp://127.0.0.1:{port}'
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    logs = [open(tmp_path / f'{n}.log', 'w') for n in ('scheduler', 'worker1', 'worker2')]
+    procs = [subprocess.Popen([os.path.join(BIN, 'dask'), 'scheduler', '--host', '127.0.0.1',
+                               '--port', str(port), '--no-dashboard'], env=env,
+                              stdout=logs[0], stderr=subprocess.STDOUT)]
+    try:
+        for log in logs[1:]:
+            procs.append(subprocess.Popen(
+                [os.path.join(BIN, 'dask'), 'worker', addr, '--nthreads', '1',
+                 '--no-dashboard', '--host', '127.0.0.1'], env=env, stdout=log,
+                stderr=subprocess.STDOUT))
+        from distributed import Client
+        deadline = time.monotonic() + 60
+        with Client(addr, timeout='60s') as client:
+            while len(client.scheduler_info()['workers']) < 2:
+                assert time.monotonic() < deadline, 'the two workers did not join'
+                time.sleep(0.2)
+        rows, summary = run_batch(config_path('paper_inside'), 24, 5, overrides=OVER,
+                                  scheduler=addr, chunk=3, progress=False)
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs[::-1]:
+            p.wait(timeout=30)
+        for log in logs:
+            log.close()
+    assert summary['workers'] == 2 and summary['scheduler'] == addr
+    assert json.dumps(rows) == json.dumps(local[0])       # every row, to the last bit
+    for key in ('free_of_contact', 'converged', 'mean_switches', 'min_distance_min'):
+        assert summary[key] == local[1][key]
+
+
+def test_the_batch_prints_no_progress_bar_when_not_on_a_terminal(tmp_path):
+    out = subprocess.run([sys.executable, '-m', 'formation_ros.cli', 'batch',
+                          config_path('paper_inside'), '--samples', '6', '--dt', '0.005',
+                          '--set', 'duration=3.0', '--jobs', '1', '--out', str(tmp_path)],
+                         capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert 'run/s' not in out.stderr and '%|' not in out.stderr
+    assert 'free of physical contact' in out.stdout
+
+
+def test_contact_rate_bound():
+    # 0 in n: 1 - 0.05^(1/n) (the 'rule of three' ~ 3/n)
+    assert contact_rate_bound(0, 30000) == pytest.approx(1 - 0.05 ** (1 / 30000), rel=1e-9)
+    assert contact_rate_bound(0, 30000) < 1e-4
+    # 10 in 400: the Clopper-Pearson bound is where seeing <= 10 has probability 5%
+    bound = contact_rate_bound(10, 400)
+
+    def cdf(p):
+        return sum(math.comb(400, k) * p ** k * (1 - p) ** (400 - k) for k in range(11))
+    assert cdf(bound) == pytest.approx(0.05, abs=1e-9)
+    assert 0.04 < bound < 0.043
