@@ -78,7 +78,7 @@ def run_chunk(flat, first, starts):
     sc = scenario_from_parameters(flat)
     names = [rb.name for rb in sc.robots]
     return [sample_row(first + k, names, start, res)
-            for k, (start, res) in enumerate(zip(starts, simulate(sc, starts)))]
+            for k, (start, res) in enumerate(zip(starts, simulate(sc, starts, progress=False)))]
 
 
 @contextlib.contextmanager

@@ -1,4 +1,5 @@
-"""The ``formation`` command: run a scenario offline (more subcommands follow)."""
+"""The ``formation`` command: offline runs and batches, reports, bags, scenarios and the
+node graph's helpers."""
 
 import argparse
 import json
@@ -134,6 +135,40 @@ def cmd_batch(args):
     return 0
 
 
+def cmd_progress(args):
+    """A progress bar of a lockstep graph from the sim's log (its 'progress: step k of N'
+    lines), until the sim is done or its process ``--pid`` is gone."""
+    import re
+    from tqdm import tqdm
+    pattern = re.compile(r'progress: step (\d+) of (\d+)')
+    bar, seen = None, 0
+    try:
+        while True:
+            try:
+                with open(args.log, encoding='utf-8', errors='replace') as f:
+                    f.seek(seen)
+                    text = f.read()
+                    seen = f.tell()
+            except FileNotFoundError:
+                text = ''
+            for k, n in pattern.findall(text):
+                if bar is None:
+                    bar = tqdm(total=int(n), unit='step', desc='graph', disable=None)
+                bar.update(int(k) - bar.n)
+            if '[sim]: done:' in text:
+                if bar is not None:
+                    bar.update(bar.total - bar.n)
+                return 0
+            if args.pid and not os.path.exists(f'/proc/{args.pid}'):
+                return 0
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def cmd_make_scenario(args):
     from .scenarios import formation_scenario, write_scenario
     doc = formation_scenario(args.followers, name=args.name, scatter=args.scatter,
@@ -205,6 +240,11 @@ def build_parser():
     ms.add_argument('--dt', type=float, default=1e-3)
     ms.add_argument('--duration', type=float, default=12.0)
     ms.set_defaults(func=cmd_make_scenario)
+    pg = sub.add_parser('progress', help="a lockstep graph's progress from its sim's log "
+                        '(run_graph.sh starts it on a terminal)')
+    pg.add_argument('log', help="the log of the sim's process (world.log or sim.log)")
+    pg.add_argument('--pid', type=int, help="stop when this process (the sim's) is gone")
+    pg.set_defaults(func=cmd_progress)
     rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
     rb.add_argument('config')
     rb.set_defaults(func=cmd_robots)

@@ -12,10 +12,11 @@ def default_record_every(dt):
     return max(1, int(round(0.01 / dt)))
 
 
-def run_scenario(sc, record_every=None):
-    """Simulate ``sc`` (a core.Scenario) from its start; returns the result as a dict."""
+def run_scenario(sc, record_every=None, progress=None):
+    """Simulate ``sc`` (a core.Scenario) from its start; returns the result as a dict.
+    ``progress``: a bar on a terminal (None: when the run is long)."""
     start = [list(rb.pose) for rb in sc.robots]
-    res = simulate(sc, [start], record_every or default_record_every(sc.dt))[0]
+    res = simulate(sc, [start], record_every or default_record_every(sc.dt), progress=progress)[0]
     return dict(scenario=sc.name, parameters=dict(sc.params), dt=sc.dt, duration=sc.duration,
                 steps=sc.steps, events=res['event_dicts'], metrics=res['metrics'],
                 trajectory=res['trajectory'])

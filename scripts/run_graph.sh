@@ -100,6 +100,11 @@ else            # the world sets each node's clock itself: the sim is the clock'
 fi
 sim_pid=${pids[-1]}
 sim_done() { grep -q '\[sim\]: done:' "$simlog" 2>/dev/null; }
+progress_pid=""
+if [ "$mode" = lockstep ] && [ -t 1 ]; then   # a bar with an ETA, on a terminal only
+  formation progress "$simlog" --pid "$sim_pid" &
+  progress_pid=$!
+fi
 
 # lockstep: the sim reports the end by exiting (the world: by its log; it stays up for the
 # supervisor's latched events); every other process must still be alive
@@ -116,6 +121,10 @@ while kill -0 "$sim_pid" 2>/dev/null && { [ "$layout" = nodes ] || ! sim_done; }
   done
   sleep 0.2
 done
+if [ -n "$progress_pid" ]; then   # it ends on the sim's 'done' line; at most a second
+  for _ in 1 2 3 4 5 6 7 8 9 10; do kill -0 "$progress_pid" 2>/dev/null || break; sleep 0.1; done
+  kill "$progress_pid" 2>/dev/null; wait "$progress_pid" 2>/dev/null
+fi
 if [ "$layout" = nodes ] || ! kill -0 "$sim_pid" 2>/dev/null; then
   wait "$sim_pid"; sim_rc=$?
   [ "$sim_rc" -ne 0 ] && { echo "formation_ros: ${labels[-1]} exited with $sim_rc" >&2; tail -n 5 "$simlog" >&2; status=1; }

@@ -10,6 +10,7 @@ import hashlib
 import math
 import os
 import pathlib
+import sys
 
 import numpy as np
 
@@ -37,17 +38,35 @@ def cache_dir():
     return os.path.join(root, 'numba-' + digest.hexdigest()[:16])
 
 
+# robot-steps below which a run is left to Python when the compiled engine is not cached yet:
+# compiling takes ~8 s here, Python ~17 us a robot-step (docs/performance.md)
+COMPILE_PAYS = 500_000
+
+
 def jit_enabled():
     return os.environ.get('FORMATION_JIT', '1') != '0'
 
 
-def kernel():
-    """``run_samples``, compiled (loaded from the cache when it is there)."""
+def compiled_cached():
+    """Is the compiled engine of this core's text on disk?"""
+    return any(pathlib.Path(cache_dir()).glob('**/*run_samples*.nbi'))
+
+
+def kernel(work=None):
+    """``run_samples``, compiled (loaded from the cache when it is there); the same function
+    as Python when FORMATION_JIT=0, or when ``work`` (robot-steps) is too small to pay for
+    compiling it the first time. Both give the same floats (tested)."""
     global _COMPILED
     if not jit_enabled():
         return step.run_samples
+    if _COMPILED is None and work is not None and work < COMPILE_PAYS and \
+            not compiled_cached():
+        return step.run_samples
     if _COMPILED is None:
         os.environ.setdefault('NUMBA_CACHE_DIR', cache_dir())
+        if not compiled_cached():
+            print(f'formation: compiling the engine (once, about 10 s; cached in '
+                  f'{cache_dir()})', file=sys.stderr, flush=True)
         import numba
         from numba.extending import register_jitable
         for fn in JITABLE:
@@ -83,6 +102,7 @@ def parameters(sc, record_every):
     pi[step.I_RECORD_EVERY] = record_every
     pi[step.I_FILTER] = FILTERS[sc.safety_filter]
     pi[step.I_MODEL] = MODELS[sc.robot_model]
+    pi[step.I_FROM], pi[step.I_TO] = 0, sc.steps + 1
     prio = np.array([rb.priority for rb in sc.robots], dtype=np.int64)
     by_prio = np.argsort(prio, kind='stable').astype(np.int64)
     clearance = np.array([rb.clearance or (0.0, 0.0) for rb in sc.robots], dtype=float)
@@ -116,19 +136,45 @@ ORDER = ('pose', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unre
          'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
 
 
-def simulate(sc, starts, record_every=None, event_rows=64):
+# robot-steps of a run above which it goes in segments, with a progress bar on a terminal
+PROGRESS_WORK = 3_000_000
+
+
+def advance(run, prm, state, steps, progress):
+    """Run every sample to the end; with ``progress`` in about 100 segments and a bar (shown
+    only on a terminal)."""
+    if not progress:
+        run(*prm, *(state[k] for k in ORDER))
+        return
+    from tqdm import tqdm
+    pi = prm[1]
+    segment = max(1, (steps + 1) // 100)
+    with tqdm(total=steps + 1, unit='step', unit_scale=True, disable=None,
+              desc='run') as bar:
+        for first in range(0, steps + 1, segment):
+            pi[step.I_FROM], pi[step.I_TO] = first, min(first + segment, steps + 1)
+            run(*prm, *(state[k] for k in ORDER))
+            bar.update(pi[step.I_TO] - first)
+    pi[step.I_FROM], pi[step.I_TO] = 0, steps + 1
+
+
+def simulate(sc, starts, record_every=None, event_rows=64, progress=None):
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
     'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
-    (recorded every ``record_every`` steps and at the end; None: only start and end)."""
+    (recorded every ``record_every`` steps and at the end; None: only start and end).
+    ``progress``: a bar on a terminal (None: when the run is long)."""
     names = [rb.name for rb in sc.robots]
     R = len(names)
     every = record_every or max(sc.steps, 1)
+    starts = np.asarray(starts, dtype=float).reshape(-1, R, 3)
     traj_rows = sc.steps // every + 2
     prm = parameters(sc, every)
-    run = kernel()
-    starts = np.asarray(starts, dtype=float).reshape(-1, R, 3)
+    work = len(starts) * sc.steps * R
+    run = kernel(work)
     state = new_state(R, starts, event_rows, traj_rows)
-    run(*prm, *(state[k] for k in ORDER))
+    if progress is None:
+        progress = work > PROGRESS_WORK
+    advance(run, prm, state, sc.steps, progress)
     over = np.nonzero(state['ev_n'][:, 0] > event_rows)[0]
     if len(over):               # more events than rows: those samples again, with room
         rows = int(state['ev_n'][over, 0].max())

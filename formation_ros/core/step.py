@@ -30,8 +30,9 @@ from .timebase import step_time
  P_OMEGA_BOUND, P_V_MAX, P_OMEGA_MAX, P_ACCEL_MAX, P_ALPHA_MAX, P_INPUT_TIMEOUT, P_DT, P_U_R0,
  P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD) = range(22)
 PF_SIZE = 22
-I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL = range(8)
-PI_SIZE = 8
+# I_FROM, I_TO: run_sample advances steps I_FROM <= k < I_TO (the run: 0 to I_STEPS + 1)
+I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL, I_FROM, I_TO = range(10)
+PI_SIZE = 10
 
 
 @jitable
@@ -50,7 +51,8 @@ def _relay(held_t, held, obs, applied, n, m, t, R_bar):
 def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,
                swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts, final,
                ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
-    """Run one sample from its state to the end (module docstring)."""
+    """Advance one sample from its state over steps pi[I_FROM] <= k < pi[I_TO] (module
+    docstring); step I_STEPS observes, records and ends the run."""
     R = len(by_prio)
     ref = 0
     D, d, R_bar, T_r, dt = pf[P_D], pf[P_d], pf[P_R_BAR], pf[P_T_R], pf[P_DT]
@@ -60,7 +62,7 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
     limits = (pf[P_V_MAX], pf[P_OMEGA_MAX], pf[P_ACCEL_MAX], pf[P_ALPHA_MAX])
     timeout = pf[P_INPUT_TIMEOUT]
     p, q, steps, every = pi[I_P], pi[I_Q], pi[I_STEPS], pi[I_RECORD_EVERY]
-    for k in range(steps + 1):
+    for k in range(pi[I_FROM], min(pi[I_TO], steps + 1)):
         t = step_time(k, dt)
         for n in range(R):
             obs[n][0] = pose[n][0]
@@ -81,6 +83,7 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
                     traj_mode[row][n] = mode[n]
             traj_n[0] = row + 1
         if k == steps:
+            final_formation_errors(obs, ref, clearance, final)
             break
         u = reference_command(pi[I_PATH], u_r, pf[P_SINE_AMPLITUDE], pf[P_SINE_PERIOD], t,
                               (applied[ref][0], applied[ref][1]), dt, limits)
@@ -128,7 +131,6 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
             pose[n][2] = nxt[2]
             applied[n][0] = u[0]
             applied[n][1] = u[1]
-    final_formation_errors(obs, ref, clearance, final)
 
 
 def run_samples(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,

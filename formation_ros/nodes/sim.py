@@ -30,6 +30,7 @@ from .cdr import OdometryWriter, decode_twist, decode_twist_stamped
 from .wire import set_stamp
 
 OWN = node_params.SIM
+PROGRESS_PERIOD = 1.0       # wall seconds between the lockstep sim's progress lines
 
 
 class SimNode(Node):
@@ -60,6 +61,7 @@ class SimNode(Node):
         self.absent = set()         # lockstep: robots given up on until they command again
         self.step_wall = None
         self.settled_at = None
+        self.next_progress = 0.0
         self.next_clock = 0
         stamped = self.cfg['cmd_vel_stamped']
         self.odom_pub = {}
@@ -223,8 +225,13 @@ class SimNode(Node):
                 return
             self.started = True
             self.get_logger().info('graph matched: step 0')
+            self.next_progress = time.monotonic() + PROGRESS_PERIOD
             self.publish_step()
             return
+        if time.monotonic() >= self.next_progress:
+            # read by `formation progress`, which shows a bar while run_graph.sh waits
+            self.next_progress += PROGRESS_PERIOD
+            self.get_logger().info(f'progress: step {self.k} of {self.steps}')
         waited = time.monotonic() - self.step_wall
         if waited > self.cfg['lockstep_timeout']:
             missing = sorted(set(self.names) - set(self.pending) - self.absent)
