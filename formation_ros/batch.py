@@ -83,16 +83,16 @@ def run_chunk(flat, first, starts):
 
 @contextlib.contextmanager
 def dask_client(scheduler=None, jobs=None):
-    """A Dask client: on the cluster at ``scheduler`` or on a local one of ``jobs`` worker
-    processes (one thread each; the engine's loop holds a core)."""
+    """A Dask client: on the cluster at ``scheduler``, or on a local one: one worker of
+    ``jobs`` threads in this process (the compiled engine releases the GIL, and the threads
+    share the engine this process loaded; worker processes would each load it again)."""
     from distributed import Client, LocalCluster
     if scheduler:
         with Client(scheduler, timeout='30s') as client:
             yield client
         return
-    with LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                      dashboard_address=None, host='127.0.0.1') as cluster, \
-            Client(cluster) as client:
+    with LocalCluster(n_workers=1, threads_per_worker=jobs, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
         yield client
 
 
@@ -125,7 +125,7 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
     bar (None: only on a terminal)."""
     from tqdm import tqdm
 
-    from .core.engine import kernel
+    from .core.engine import warm
     flat = read_parameter_file(path)
     for k, v in overrides:
         flat[k] = v
@@ -139,11 +139,12 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
               for d in draws]
     jobs = jobs or os.cpu_count() or 1
     chunk = chunk or max(1, min(200, math.ceil(samples / (8 * jobs))))
-    kernel()        # compiled here first: the local workers then load it from the cache
+    warm(sc)        # compiled here first: the workers then load it from the cache
     rows = []
     with dask_client(scheduler, jobs) as client:
         from distributed import as_completed
-        workers = len(client.scheduler_info().get('workers', {})) or jobs
+        workers = sum(w.get('nthreads', 1) for w in
+                      client.scheduler_info().get('workers', {}).values()) or jobs
         futures = [client.submit(run_chunk, flat, i, starts[i:i + chunk], pure=False)
                    for i in range(0, samples, chunk)]
         with tqdm(total=samples, unit='run', desc=sc.name,

@@ -130,8 +130,8 @@ def cmd_batch(args):
     print(format_summary(summary))
     where = (f"the cluster at {summary['scheduler']}" if summary['scheduler'] != 'local'
              else 'a local cluster')
-    print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['workers']} workers "
-          f'of {where}; table, summary and histogram in {out}')
+    print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['workers']} worker "
+          f'threads of {where}; table, summary and histogram in {out}')
     return 0
 
 
@@ -222,8 +222,8 @@ def build_parser():
     bt.add_argument('--spread-theta', type=float, help='rad; default /batch entry or 0.5')
     bt.add_argument('--dt', type=float, help='step of every run [s]')
     bt.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
-    bt.add_argument('--jobs', type=int, help='worker processes of the local cluster '
-                    '(default: the cores)')
+    bt.add_argument('--jobs', type=int, help='threads of the local cluster (default: the '
+                    'cores)')
     bt.add_argument('--scheduler', metavar='ADDRESS',
                     help='run on the Dask cluster of this scheduler (tcp://host:8786) instead '
                          'of a local one; its workers need formation_ros installed')

@@ -6,6 +6,7 @@ edited core never runs stale code); ``FORMATION_JIT=0`` runs the very same funct
 Python instead (slow; for checking that both agree).
 """
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -16,7 +17,7 @@ import numpy as np
 
 from . import step
 from .events import EV_FLOATS, EV_INTS
-from .follower import CTL_FLOATS, FILTERS
+from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import JITABLE
 from .metrics import COUNTS, summarize
 from .robot_model import MODELS
@@ -38,9 +39,9 @@ def cache_dir():
     return os.path.join(root, 'numba-' + digest.hexdigest()[:16])
 
 
-# robot-steps below which a run is left to Python when the compiled engine is not cached yet:
-# compiling takes ~8 s here, Python ~17 us a robot-step (docs/performance.md)
-COMPILE_PAYS = 500_000
+# robot-steps below which a run is left to Python when the compiled engine is not cached yet
+# (about a second: Python takes ~17 us a robot-step, compiling ~8 s; docs/performance.md)
+COMPILE_PAYS = 50_000
 
 
 def jit_enabled():
@@ -52,14 +53,14 @@ def compiled_cached():
     return any(pathlib.Path(cache_dir()).glob('**/*run_samples*.nbi'))
 
 
-def kernel(work=None):
+def kernel(work=None, jit=None):
     """``run_samples``, compiled (loaded from the cache when it is there); the same function
     as Python when FORMATION_JIT=0, or when ``work`` (robot-steps) is too small to pay for
     compiling it the first time. Both give the same floats (tested)."""
     global _COMPILED
     if not jit_enabled():
         return step.run_samples
-    if _COMPILED is None and work is not None and work < COMPILE_PAYS and \
+    if _COMPILED is None and not jit and work is not None and work < COMPILE_PAYS and \
             not compiled_cached():
         return step.run_samples
     if _COMPILED is None:
@@ -122,7 +123,7 @@ def new_state(R, starts, event_rows, traj_rows):
         obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)), mode=np.full((S, R), VR, i8),
         leaders=np.full((S, R, 2), -1, i8), swf=np.zeros((S, R, SW_FLOATS)),
         swi=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
-        active=np.zeros((S, R, 4), i8), held_t=np.full((S, R, R), -math.inf),
+        active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=np.zeros((S, R)),
         ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
@@ -134,6 +135,13 @@ def new_state(R, starts, event_rows, traj_rows):
 ORDER = ('pose', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unresolved', 'ctl',
          'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts', 'final', 'ev_i', 'ev_f',
          'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
+
+
+def warm(sc):
+    """Compile the engine for scenario ``sc`` (or load it from the cache) by one step of it:
+    numba compiles at the first call, and workers that start after this load it."""
+    one = dataclasses.replace(sc, duration=sc.dt)
+    simulate(one, [[list(rb.pose) for rb in sc.robots]], progress=False, jit=True)
 
 
 # robot-steps of a run above which it goes in segments, with a progress bar on a terminal
@@ -158,11 +166,12 @@ def advance(run, prm, state, steps, progress):
     pi[step.I_FROM], pi[step.I_TO] = 0, steps + 1
 
 
-def simulate(sc, starts, record_every=None, event_rows=64, progress=None):
+def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None):
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
     'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
     (recorded every ``record_every`` steps and at the end; None: only start and end).
-    ``progress``: a bar on a terminal (None: when the run is long)."""
+    ``progress``: a bar on a terminal (None: when the run is long); ``jit``: compile even a
+    small run (None: kernel() decides)."""
     names = [rb.name for rb in sc.robots]
     R = len(names)
     every = record_every or max(sc.steps, 1)
@@ -170,7 +179,7 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None):
     traj_rows = sc.steps // every + 2
     prm = parameters(sc, every)
     work = len(starts) * sc.steps * R
-    run = kernel(work)
+    run = kernel(work, jit)
     state = new_state(R, starts, event_rows, traj_rows)
     if progress is None:
         progress = work > PROGRESS_WORK

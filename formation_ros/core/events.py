@@ -7,9 +7,9 @@ SWITCH_TO_LL = 'switch_to_ll'
 RETURN_TO_VR = 'return_to_vr'
 UNRESOLVED = 'unresolved'
 KINDS = (SWITCH_TO_LL, RETURN_TO_VR, UNRESOLVED, 'singular', 'saturated', 'limited',
-         'input_lost', 'resumed')
+         'input_lost', 'resumed', 'filtered')
 (K_SWITCH, K_RETURN, K_UNRESOLVED, K_SINGULAR, K_SATURATED, K_LIMITED, K_INPUT_LOST,
- K_RESUMED) = range(8)
+ K_RESUMED, K_FILTERED) = range(9)
 
 # int columns: kind, robot, leader 1, leader 2, other (a robot, or a status for input_lost),
 # case, design, target_in_area

@@ -14,8 +14,8 @@ episodes of singular, saturated, limited or lost input (``ControllerMonitor``).
 import math
 import typing
 
-from .events import (K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR, emit,
-                     new_buffers)
+from .events import (K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR,
+                     emit, new_buffers)
 from .jit import jitable
 from .limits import apply_limits
 from .ll_control import ll_control, ll_distances
@@ -29,6 +29,7 @@ ST_OK, ST_NO_REFERENCE, ST_NO_LEADERS, ST_NO_SUPERVISION = range(4)
 C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
 CTL_FLOATS = 7
 # safety filters (the stage between the nominal law and the saturation)
+MONITOR_FLAGS = 5           # input_lost, limited, saturated, singular, filtered
 NO_FILTER = 0
 FILTERS = {'none': NO_FILTER}
 
@@ -44,6 +45,7 @@ class FollowerCommand(typing.NamedTuple):
     distances: tuple = ()   # l-l: (l_13, l_23)
     saturated: bool = False  # clipped to (v_bound, omega_bound)
     limited: bool = False    # changed by the actuator limits (v_max, ..., alpha_max)
+    filtered: bool = False   # changed by the safety filter
 
 
 @jitable
@@ -76,7 +78,8 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
 
 @jitable
 def safety_filter(kind, v, w):
-    """The filter stage: (v, omega, acted). ``NO_FILTER`` passes the command on."""
+    """The filter stage: (v, omega, acted). ``NO_FILTER`` passes the command on; a filter
+    that changes it says so (acted: a 'filtered' episode and a counted step)."""
     return v, w, False
 
 
@@ -100,25 +103,29 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
                      leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
                      singular_threshold, filter_kind, v_bound, omega_bound, dt, limits):
     """The pipeline of the module docstring: (v, omega, status, singular, saturated,
-    limited, (l_13, l_23))."""
+    limited, filtered, (l_13, l_23))."""
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
         l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold)
-    v, w, _ = safety_filter(filter_kind, v, w)
+    v, w, filtered = safety_filter(filter_kind, v, w)
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, v_bound,
                                                         omega_bound, dt, limits)
-    return v, w, status, singular, saturated, limited, dist
+    return v, w, status, singular, saturated, limited, filtered, dist
 
 
 @jitable
-def monitor_update(active, t, robot, status, singular, saturated, limited, ev_i, ev_f, ev_n):
-    """Episodes of a follower's command, once each: 'input_lost' (no reference or leaders:
-    stopped), 'limited', 'saturated', 'singular' as they begin (in that order), 'resumed'
-    when the input is back. ``active`` = [input_lost, limited, saturated, singular]."""
+def monitor_update(active, t, robot, status, singular, saturated, limited, filtered, ev_i,
+                   ev_f, ev_n):
+    """Episodes of a follower's command, once each: 'filtered' (the safety filter acted),
+    'input_lost' (no reference or leaders: stopped), 'limited', 'saturated', 'singular' as
+    they begin (in that order), 'resumed' when the input is back.
+    ``active`` = [input_lost, limited, saturated, singular, filtered]."""
     lost = status != ST_OK
-    if not (active[0] or active[1] or active[2] or active[3]) and not lost and not (
-            singular or saturated or limited):
+    if not (active[0] or active[1] or active[2] or active[3] or active[4]) and not lost \
+            and not (singular or saturated or limited or filtered):
         return
+    if filtered and not active[4]:
+        emit(ev_i, ev_f, ev_n, K_FILTERED, t, robot, -1)
     if lost and not active[0]:
         emit(ev_i, ev_f, ev_n, K_INPUT_LOST, t, robot, status)
     if limited and not active[1]:
@@ -133,6 +140,7 @@ def monitor_update(active, t, robot, status, singular, saturated, limited, ev_i,
     active[1] = 1 if limited else 0
     active[2] = 1 if saturated else 0
     active[3] = 1 if singular else 0
+    active[4] = 1 if filtered else 0
 
 
 @jitable
@@ -186,13 +194,14 @@ class FollowerController:
         else:
             poses, speeds = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), (0.0, 0.0)
             l_desired, t_start = (0.0, 0.0), 0.0
-        v, w, status, singular, saturated, limited, dist = follower_command(
+        v, w, status, singular, saturated, limited, filtered, dist = follower_command(
             self.ctl, own_pose, reference is not None, ref_pose, v_r, ll, has_leaders, poses,
             speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, sc.T_r,
             sc.singular_threshold, self.filter, sc.v_bound, sc.omega_bound, self.dt,
             self.limits)
         return FollowerCommand(v, w, 'll' if ll else 'vr', STATUS_NAMES[status], singular,
-                               dist if ll and status == ST_OK else (), saturated, limited)
+                               dist if ll and status == ST_OK else (), saturated, limited,
+                               filtered)
 
 
 class ControllerMonitor:
@@ -202,14 +211,15 @@ class ControllerMonitor:
         self.robot = robot
         self.names = names or [robot]
         self.index = self.names.index(robot)
-        self.active = [0, 0, 0, 0]
+        self.active = [0] * 5
         self.buffers = new_buffers(5)
 
     def update(self, t, cmd):
         ev_i, ev_f, ev_n = self.buffers
         ev_n[0] = 0
         monitor_update(self.active, t, self.index, STATUS_NAMES.index(cmd.status),
-                       cmd.singular, cmd.saturated, cmd.limited, ev_i, ev_f, ev_n)
+                       cmd.singular, cmd.saturated, cmd.limited, cmd.filtered, ev_i, ev_f,
+                       ev_n)
         return decode_events(self.names, ev_i, ev_f, ev_n[0]) if ev_n[0] else []
 
 

@@ -14,8 +14,8 @@ from .jit import jitable, norm2
 from .virtual_robot import formation_error
 
 COUNTS = ('rejected_commands', 'singular_steps', 'no_link_steps', 'saturated_steps',
-          'limited_steps')
-N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED = range(5)
+          'limited_steps', 'filtered_steps')
+N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED, N_FILTERED = range(6)
 
 
 @jitable

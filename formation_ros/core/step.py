@@ -9,8 +9,9 @@ during the previous step (zero before the first).
 
 Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3), ``applied``
 and ``cmd`` (R, 2), the switching state (``switching.py``), the controller state ``ctl``
-(R, CTL_FLOATS), the monitor's ``active`` (R, 4), the hold ``held_t`` (R, R) and ``held``
-(R, R, 4), the metrics (``metrics.py``), ``counts`` (5,), ``final`` (R,), the events, the
+(R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R)
+and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final``
+(R,), the events, the
 trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R), ``traj_n`` (1,).
 """
 
@@ -18,7 +19,7 @@ from .collision import robot_distance
 from .follower import follower_command, hold_fresh, hold_put, monitor_update, ST_OK
 from .jit import jitable
 from .kinematics import wire_heading
-from .metrics import (N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
+from .metrics import (N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
                       final_formation_errors, metrics_update)
 from .reference import reference_command
 from .robot_model import model_step
@@ -102,7 +103,7 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
             has_leaders = ll and hold_fresh(held_t[n], a, t, timeout) and \
                 hold_fresh(held_t[n], b, t, timeout)
             hn = held[n]
-            v, w, status, singular, saturated, limited, _ = follower_command(
+            v, w, status, singular, saturated, limited, filtered, _ = follower_command(
                 ctl[n], _pose(obs, n), has_ref, _pose(hn, ref), hn[ref][3], ll, has_leaders,
                 (_pose(hn, a), _pose(hn, b)), (hn[a][3], hn[b][3]),
                 (swf[n][S_LD0], swf[n][S_LD1]), swf[n][S_T0], (clearance[n][0],
@@ -117,8 +118,10 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
                 counts[N_SATURATED] += 1
             if limited:
                 counts[N_LIMITED] += 1
-            monitor_update(active[n], t, n, status, singular, saturated, limited, ev_i, ev_f,
-                           ev_n)
+            if filtered:
+                counts[N_FILTERED] += 1
+            monitor_update(active[n], t, n, status, singular, saturated, limited, filtered,
+                           ev_i, ev_f, ev_n)
             cmd[n][0] = v
             cmd[n][1] = w
         for n in range(R):
