@@ -173,6 +173,8 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
 
 
 def write_batch(rows, summary, out):
+    """samples.csv (a row per start), summary.json, samples.json (the rows with their
+    starts) and the histogram of the closest approach, into ``out``."""
     os.makedirs(out, exist_ok=True)
     keys = [k for k in rows[0] if k != 'starts']
     with open(os.path.join(out, 'samples.csv'), 'w', newline='', encoding='utf-8') as f:
@@ -181,7 +183,9 @@ def write_batch(rows, summary, out):
         for r in rows:
             w.writerow({k: r[k] for k in keys})
     with open(os.path.join(out, 'summary.json'), 'w', encoding='utf-8') as f:
-        json.dump({'summary': summary, 'samples': rows}, f, indent=1)
+        json.dump({'summary': summary}, f, indent=1)
+    with open(os.path.join(out, 'samples.json'), 'w', encoding='utf-8') as f:
+        json.dump({'samples': rows}, f)
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

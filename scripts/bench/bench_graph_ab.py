@@ -30,10 +30,11 @@ tmp = tempfile.mkdtemp()
 path = run_all.scenario_file(int(sys.argv[1]), tmp)
 if sys.argv[3] == 'inproc':
     print(run_all.inproc_rate(path, 1e-3 if int(sys.argv[1]) > 2 else 0.002,
-                              int(sys.argv[2]), 'events'))
+                              int(sys.argv[2]), 'events'), flush=True)
 else:
     out = run_all.procs_rate(path, 1e-3 if int(sys.argv[1]) > 2 else 0.002, int(sys.argv[2]))
-    print(run_all.sim_log_rate(out))
+    print(run_all.sim_log_rate(out), flush=True)
+os._exit(0)     # the number is out; rclpy's teardown at exit is not what is measured
 '''
 
 
@@ -43,7 +44,8 @@ def rate(root, size, steps, kind, domain):
                           str(domain)], cwd=root, env=env, capture_output=True, text=True,
                          timeout=3600)
     if out.returncode != 0:
-        raise SystemExit(f'{root}: {kind} {size} failed:\n{out.stderr[-3000:]}')
+        raise SystemExit(f'{root}: {kind} {size} failed ({out.returncode}):\n'
+                         f'{out.stdout[-2000:]}{out.stderr[-3000:]}')
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -57,7 +59,7 @@ def main():
         old = os.path.join(tmp, 'baseline')
         subprocess.run(['git', '-C', ROOT, 'worktree', 'add', '--detach', old, BASELINE],
                        check=True, capture_output=True)
-        domain = 170
+        runs_made = 0
         try:
             print('| followers | graph | old steps/s (runs) | new steps/s (runs) | new / old |')
             print('| --- | --- | --- | --- | --- |')
@@ -66,7 +68,8 @@ def main():
                     got = {'old': [], 'new': []}
                     for _ in range(args.repeats):
                         for tag, root in (('old', old), ('new', ROOT)):
-                            domain += 10
+                            runs_made += 1         # DDS domain ids stop at 232
+                            domain = 100 + 10 * (runs_made % 12)
                             got[tag].append(rate(root, size, args.steps, kind, domain))
                     med = {t: statistics.median(v) for t, v in got.items()}
                     runs = {t: ', '.join(f'{x:,.0f}' for x in v) for t, v in got.items()}
