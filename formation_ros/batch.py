@@ -124,6 +124,11 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
     """Draw and run the samples; returns (rows by sample, summary). ``progress``: show a
     bar (None: only on a terminal)."""
     from tqdm import tqdm
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ScenarioError('formation batch runs on Dask: its packages are not installed '
+                            '(requirements-engine.txt); run bash scripts/setup.sh') from None
 
     from .core.engine import warm
     flat = read_parameter_file(path)

@@ -135,6 +135,15 @@ def cmd_batch(args):
     return 0
 
 
+def process_alive(pid):
+    """Is process ``pid`` running (not gone, not a zombie waiting to be reaped)?"""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='utf-8') as f:
+            return f.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except (OSError, IndexError):
+        return False
+
+
 def cmd_progress(args):
     """A progress bar of a lockstep graph from the sim's log (its 'progress: step k of N'
     lines), until the sim is done or its process ``--pid`` is gone."""
@@ -159,7 +168,7 @@ def cmd_progress(args):
                 if bar is not None:
                     bar.update(bar.total - bar.n)
                 return 0
-            if args.pid and not os.path.exists(f'/proc/{args.pid}'):
+            if args.pid and not process_alive(args.pid):
                 return 0
             time.sleep(0.5)
     except KeyboardInterrupt:

@@ -5,7 +5,7 @@
 # Usage: scripts/run_paper.sh [paper_outside|paper_inside|FILE] [run_graph.sh options]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-bash "$here/setup.sh"
+bash "$here/setup.sh" --base   # the graph and this small offline run need no compiler
 source "$here/env.sh"
 scenario="${1:-paper_outside}"; shift || true
 dt=0.002   # the graph steps at 2 ms (the runner's paper step is 0.1 ms) to end in ~30 s

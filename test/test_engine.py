@@ -9,11 +9,12 @@ communication range (lost input, unresolved collisions) and six followers.
 import json
 import math
 import os
+import sys
 
 import numpy as np
 import pytest
 
-from formation_ros.core import engine
+from formation_ros.core import engine, step
 from formation_ros.core.scenario import read_parameter_file, scenario_from_parameters
 
 from conftest import config_path
@@ -84,3 +85,17 @@ def test_compiled_equals_the_same_functions_run_as_python(monkeypatch):
     assert compiled['metrics'] == python['metrics']
     np.testing.assert_array_equal(compiled['trajectory']['robots']['follower2'],
                                   python['trajectory']['robots']['follower2'])
+
+
+def test_without_numba_the_engine_runs_as_python_and_says_so(monkeypatch, capsys):
+    monkeypatch.setattr(engine, '_COMPILED', None)
+    monkeypatch.setattr(engine, '_NO_NUMBA_SAID', False)
+    monkeypatch.setitem(sys.modules, 'numba', None)          # import numba fails
+    assert engine.kernel(work=10**9) is step.run_samples
+    assert 'numba is not installed' in capsys.readouterr().err
+
+
+def test_a_small_first_run_is_left_to_python_until_the_engine_is_cached(monkeypatch, tmp_path):
+    monkeypatch.setattr(engine, '_COMPILED', None)
+    monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))     # nothing compiled there
+    assert engine.kernel(work=engine.COMPILE_PAYS - 1) is step.run_samples

@@ -25,6 +25,7 @@ from .switching import AUTO, FIXED, SW_FLOATS, SW_INTS, VR, decode_events
 
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
+_NO_NUMBA_SAID = False
 
 
 def cache_dir():
@@ -57,18 +58,26 @@ def kernel(work=None, jit=None):
     """``run_samples``, compiled (loaded from the cache when it is there); the same function
     as Python when FORMATION_JIT=0, or when ``work`` (robot-steps) is too small to pay for
     compiling it the first time. Both give the same floats (tested)."""
-    global _COMPILED
+    global _COMPILED, _NO_NUMBA_SAID
     if not jit_enabled():
         return step.run_samples
     if _COMPILED is None and not jit and work is not None and work < COMPILE_PAYS and \
             not compiled_cached():
         return step.run_samples
     if _COMPILED is None:
-        os.environ.setdefault('NUMBA_CACHE_DIR', cache_dir())
+        os.environ.setdefault('NUMBA_CACHE_DIR', cache_dir())     # read at numba's import
+        try:
+            import numba
+        except ImportError:
+            if not _NO_NUMBA_SAID:
+                print('formation: numba is not installed, so the engine runs as Python (the '
+                      'same results, slowly); bash scripts/setup.sh installs it',
+                      file=sys.stderr, flush=True)
+                _NO_NUMBA_SAID = True
+            return step.run_samples
         if not compiled_cached():
             print(f'formation: compiling the engine (once, about 10 s; cached in '
                   f'{cache_dir()})', file=sys.stderr, flush=True)
-        import numba
         from numba.extending import register_jitable
         for fn in JITABLE:
             # no reference counting: the core's functions never allocate, and the atomic
