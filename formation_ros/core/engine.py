@@ -18,7 +18,7 @@ import numpy as np
 from . import step
 from .events import EV_FLOATS, EV_INTS
 from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
-from .jit import JITABLE
+from .jit import INLINED, JITABLE
 from .metrics import COUNTS, summarize
 from .robot_model import MODELS
 from .switching import AUTO, FIXED, SW_FLOATS, SW_INTS, VR, decode_events
@@ -41,7 +41,7 @@ def cache_dir():
 
 
 # robot-steps below which a run is left to Python when the compiled engine is not cached yet
-# (about a second: Python takes ~17 us a robot-step, compiling ~8 s; docs/performance.md)
+# (about a second: Python takes ~17 us a robot-step, compiling ~30 s; docs/performance.md)
 COMPILE_PAYS = 50_000
 
 
@@ -76,13 +76,13 @@ def kernel(work=None, jit=None):
                 _NO_NUMBA_SAID = True
             return step.run_samples
         if not compiled_cached():
-            print(f'formation: compiling the engine (once, about 10 s; cached in '
+            print(f'formation: compiling the engine (once, about 30 s; cached in '
                   f'{cache_dir()})', file=sys.stderr, flush=True)
         from numba.extending import register_jitable
         for fn in JITABLE:
             # no reference counting: the core's functions never allocate, and the atomic
             # increments of every array view passed on cost half the step (docs/performance.md)
-            register_jitable(_nrt=False)(fn)
+            register_jitable(_nrt=False, inline='always' if fn in INLINED else 'never')(fn)
         _COMPILED = numba.njit(cache=True, nogil=True)(step.run_samples)
     return _COMPILED
 

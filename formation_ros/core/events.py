@@ -20,7 +20,7 @@ EF_T, EF_LD0, EF_LD1, EF_TX, EF_TY, EF_THETA_A, EF_THETA_B, EF_LF0, EF_LF1, EF_L
 EV_FLOATS = 10
 
 
-@jitable
+@jitable(inline=True)
 def emit(ev_i, ev_f, ev_n, kind, t, robot, other):
     """Append an event (kind, t, robot, other); returns its row, or -1 when the buffers are
     full (``ev_n[0]`` still counts it, so the caller can run again with room for all)."""

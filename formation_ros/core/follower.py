@@ -48,7 +48,7 @@ class FollowerCommand(typing.NamedTuple):
     filtered: bool = False   # changed by the safety filter
 
 
-@jitable
+@jitable(inline=True)
 def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                     leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
                     singular_threshold):
@@ -76,14 +76,14 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
     return res.v, res.omega, ST_OK, res.singular, res.distances
 
 
-@jitable
+@jitable(inline=True)
 def safety_filter(kind, v, w):
     """The filter stage: (v, omega, acted). ``NO_FILTER`` passes the command on; a filter
     that changes it says so (acted: a 'filtered' episode and a counted step)."""
     return v, w, False
 
 
-@jitable
+@jitable(inline=True)
 def finish_command(ctl, v, w, singular, v_bound, omega_bound, dt, limits):
     """Saturation (never a NaN), then the actuator limits from the last command:
     (v, omega, singular, saturated, limited)."""
@@ -98,7 +98,7 @@ def finish_command(ctl, v, w, singular, v_bound, omega_bound, dt, limits):
     return v, w, singular, saturated, limited
 
 
-@jitable
+@jitable(inline=True)
 def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                      leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
                      singular_threshold, filter_kind, v_bound, omega_bound, dt, limits):
@@ -113,7 +113,7 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
     return v, w, status, singular, saturated, limited, filtered, dist
 
 
-@jitable
+@jitable(inline=True)
 def monitor_update(active, t, robot, status, singular, saturated, limited, filtered, ev_i,
                    ev_f, ev_n):
     """Episodes of a follower's command, once each: 'filtered' (the safety filter acted),
@@ -143,7 +143,7 @@ def monitor_update(active, t, robot, status, singular, saturated, limited, filte
     active[4] = 1 if filtered else 0
 
 
-@jitable
+@jitable(inline=True)
 def hold_put(held_t, held, m, t, pose, v):
     """Keep robot m's state (pose, v) heard at time t."""
     held_t[m] = t
@@ -153,7 +153,7 @@ def hold_put(held_t, held, m, t, pose, v):
     held[m][3] = v
 
 
-@jitable
+@jitable(inline=True)
 def hold_fresh(held_t, m, now, timeout):
     """Is robot m's last state at most ``timeout`` old (twist_mux-style hold)?"""
     return now - held_t[m] <= timeout + 1e-12

@@ -10,14 +10,22 @@ read alike: floats, ints, tuples, and ``a[i][j]`` indexing of lists or numpy arr
 import math
 
 JITABLE = []
+INLINED = set()
 
 
-def jitable(fn):
-    JITABLE.append(fn)
-    return fn
+def jitable(fn=None, *, inline=False):
+    """Mark ``fn`` for the engine; ``inline=True``: a small function called every step,
+    which the engine inlines into the loop (x1.3 the steps/s for a compile three times as
+    long, docs/performance.md)."""
+    def mark(f):
+        JITABLE.append(f)
+        if inline:
+            INLINED.add(f)
+        return f
+    return mark if fn is None else mark(fn)
 
 
-@jitable
+@jitable(inline=True)
 def norm2(dx, dy):
     """|(dx, dy)|. Not math.hypot: CPython's and numba's hypot differ in the last bit, and
     the nodes (Python) and the engine (compiled) must compute the same floats."""

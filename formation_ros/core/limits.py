@@ -4,7 +4,7 @@ diff_drive_controller: velocity, then acceleration limits). A limit <= 0 is off.
 from .jit import jitable
 
 
-@jitable
+@jitable(inline=True)
 def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_max=0.0):
     """(v, omega) within |v| <= v_max, |omega| <= omega_max and, from the previous command,
     |dv/dt| <= accel_max, |domega/dt| <= alpha_max; returns ((v, omega), limited)."""
@@ -23,13 +23,13 @@ def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_
     return (v, w), (v != v0 or w != w0)
 
 
-@jitable
+@jitable(inline=True)
 def limits_on(limits):
     """``limits`` = (v_max, omega_max, accel_max, alpha_max): is any of them on?"""
     return limits[0] > 0 or limits[1] > 0 or limits[2] > 0 or limits[3] > 0
 
 
-@jitable
+@jitable(inline=True)
 def apply_limits(u, u_prev, dt, limits):
     """limit_command with the scenario's four limits as one tuple; unchanged when all off."""
     if not limits_on(limits):

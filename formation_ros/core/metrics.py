@@ -18,7 +18,7 @@ COUNTS = ('rejected_commands', 'singular_steps', 'no_link_steps', 'saturated_ste
 N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED, N_FILTERED = range(6)
 
 
-@jitable
+@jitable(inline=True)
 def metrics_update(t, poses, ref, min_pair, max_range):
     """Fold one instant's poses into the closest approaches and farthest ranges."""
     R = len(poses)

@@ -10,7 +10,7 @@ STRAIGHT, CIRCLE, SINE = 0, 1, 2
 PATHS = ('straight', 'circle', 'sine')
 
 
-@jitable
+@jitable(inline=True)
 def path_command(kind, u_r, sine_amplitude, sine_period, t):
     """(v_r, omega_r) at time t: straight (omega 0), circle (u_r), or a sine on omega."""
     v, w = u_r[0], u_r[1]
@@ -22,7 +22,7 @@ def path_command(kind, u_r, sine_amplitude, sine_period, t):
     return (v, w)
 
 
-@jitable
+@jitable(inline=True)
 def reference_command(kind, u_r, sine_amplitude, sine_period, t, previous, dt, limits):
     """The path's command at t within the actuator limits (from the previous command)."""
     return apply_limits(path_command(kind, u_r, sine_amplitude, sine_period, t), previous,

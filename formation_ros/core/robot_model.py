@@ -16,7 +16,7 @@ UNICYCLE = 0
 MODELS = {'unicycle': UNICYCLE}
 
 
-@jitable
+@jitable(inline=True)
 def actuate(u, u_prev, dt, limits):
     """What a base applies for a received command: a non-finite one is refused (the last
     good command holds) and the actuator limits act. Returns ((v, omega), accepted)."""
@@ -26,14 +26,14 @@ def actuate(u, u_prev, dt, limits):
     return apply_limits(u, u_prev, dt, limits)[0], ok
 
 
-@jitable
+@jitable(inline=True)
 def unicycle_step(pose, u, u_prev, dt, limits):
     """(next pose, the command applied, accepted) of a unicycle base."""
     applied, ok = actuate(u, u_prev, dt, limits)
     return rk4_step(pose, applied, dt), applied, ok
 
 
-@jitable
+@jitable(inline=True)
 def model_step(model, pose, u, u_prev, dt, limits):
     """One step of the scenario's robot model ``model`` (a code of MODELS)."""
     return unicycle_step(pose, u, u_prev, dt, limits)

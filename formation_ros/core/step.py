@@ -36,12 +36,12 @@ I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL, I_FROM, 
 PI_SIZE = 10
 
 
-@jitable
+@jitable(inline=True)
 def _pose(a, n):
     return (a[n][0], a[n][1], a[n][2])
 
 
-@jitable
+@jitable(inline=True)
 def _relay(held_t, held, obs, applied, n, m, t, R_bar):
     """Robot m's state reaches follower n while the two are within R_bar."""
     if robot_distance(obs[n], obs[m]) <= R_bar:

@@ -155,7 +155,7 @@ def leaders_for(j, poses, prio, by_prio, D, d, R_bar):
     return c1, c2, other
 
 
-@jitable
+@jitable(inline=True)
 def colliding_with_higher(j, poses, by_prio, D, d):
     """Does the robot at place j of the priority order collide (eq. 5) with a higher one?"""
     lo = by_prio[j]

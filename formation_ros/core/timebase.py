@@ -6,19 +6,19 @@ from .jit import jitable
 NS_PER_S = 1_000_000_000
 
 
-@jitable
+@jitable(inline=True)
 def step_nanoseconds(k, dt):
     """Stamp of sampling step k in integer nanoseconds."""
     return int(round(k * dt * NS_PER_S))
 
 
-@jitable
+@jitable(inline=True)
 def ns_to_time(ns):
     """Seconds from integer nanoseconds."""
     return ns * 1e-9
 
 
-@jitable
+@jitable(inline=True)
 def step_time(k, dt):
     """The time of sampling step k, as read back from its stamp."""
     return ns_to_time(step_nanoseconds(k, dt))

@@ -59,7 +59,7 @@ def formation_error(pose, reference_pose, r, l):
     return (xv - reference_pose[0], yv - reference_pose[1])
 
 
-@jitable
+@jitable(inline=True)
 def vr_tracking_control(pose, reference_pose, v_r, r, l, gain):
     """Eq. (9): u = B_v^-1 (b_r v_r - lambda z_e), with lambda = diag(gain).
 
