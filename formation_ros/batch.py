@@ -32,13 +32,13 @@ def batch_settings(path):
             'spread_theta': float(entry.get('spread_theta', 0.5))}
 
 
-def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
-    """n flat parameter sets with the followers' start poses drawn; returns (samples,
-    refused draws)."""
+def iter_draws(flat, seed, spread_xy, spread_theta, max_tries=1000):
+    """Flat parameter sets with the followers' start poses drawn, without end, as
+    (sample, draws refused before it); the same seed gives the same sequence."""
     rng = random.Random(seed)
     followers = flat['robots'][1:]
-    samples, refused = [], 0
-    while len(samples) < n:
+    while True:
+        refused = 0
         for _ in range(max_tries):
             cand = dict(flat)
             for f in followers:
@@ -54,7 +54,18 @@ def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
         else:
             raise ScenarioError(f'spread_xy: no admissible start in {max_tries} draws; '
                                 'make the spread smaller')
+        yield cand, refused
+
+
+def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
+    """n flat parameter sets with the followers' start poses drawn; returns (samples,
+    refused draws)."""
+    draws = iter_draws(flat, seed, spread_xy, spread_theta, max_tries)
+    samples, refused = [], 0
+    for _ in range(n):
+        cand, r = next(draws)
         samples.append(cand)
+        refused += r
     return samples, refused
 
 
@@ -138,23 +149,29 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
     cfg = batch_settings(path)
     spread_xy = cfg['spread_xy'] if spread_xy is None else spread_xy
     spread_theta = cfg['spread_theta'] if spread_theta is None else spread_theta
-    draws, refused = draw_samples(flat, samples, seed, spread_xy, spread_theta)
     names = [rb.name for rb in sc.robots]
-    starts = [[d[f'{n}.pose'] if i else list(sc.reference.pose) for i, n in enumerate(names)]
-              for d in draws]
     jobs = jobs or os.cpu_count() or 1
-    chunk = chunk or max(1, min(200, math.ceil(samples / (8 * jobs))))
+    chunk = chunk or max(1, min(100, math.ceil(samples / (8 * jobs))))
     warm(sc)        # compiled here first: the workers then load it from the cache
-    rows = []
+    rows, refused = [], 0
+    draws = iter_draws(flat, seed, spread_xy, spread_theta)
     with dask_client(scheduler, jobs) as client:
         from distributed import as_completed
         workers = sum(w.get('nthreads', 1) for w in
                       client.scheduler_info().get('workers', {}).values()) or jobs
-        futures = [client.submit(run_chunk, flat, i, starts[i:i + chunk], pure=False)
-                   for i in range(0, samples, chunk)]
+        futures = as_completed()
+        # each chunk goes out as soon as it is drawn: the workers run while this draws on
+        for first in range(0, samples, chunk):
+            starts = []
+            for _ in range(min(chunk, samples - first)):
+                cand, r = next(draws)
+                refused += r
+                starts.append([cand[f'{n}.pose'] if i else list(sc.reference.pose)
+                               for i, n in enumerate(names)])
+            futures.add(client.submit(run_chunk, flat, first, starts, pure=False))
         with tqdm(total=samples, unit='run', desc=sc.name,
                   disable=None if progress is None else not progress) as bar:
-            for fut in as_completed(futures):
+            for fut in futures:
                 part = fut.result()
                 rows.extend(part)
                 bar.update(len(part))

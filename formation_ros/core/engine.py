@@ -20,7 +20,7 @@ from .events import EV_FLOATS, EV_INTS
 from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import INLINED, JITABLE
 from .metrics import COUNTS, summarize
-from .robot_model import MODELS
+from .robot_model import MODELS, heading_trig
 from .switching import AUTO, FIXED, SW_FLOATS, SW_INTS, VR, decode_events
 
 CORE = pathlib.Path(__file__).resolve().parent
@@ -127,8 +127,11 @@ def new_state(R, starts, event_rows, traj_rows):
     ctl[:, :, 0] = math.nan
     min_pair = np.zeros((S, R * (R - 1) // 2, 2))
     min_pair[:, :, 0] = math.inf
+    pose = np.array(starts, dtype=f).reshape(S, R, 3)
+    trig = np.array([[heading_trig(p) for p in sample] for sample in pose.tolist()],
+                    dtype=f).reshape(S, R, 2)
     return dict(
-        pose=np.array(starts, dtype=f).reshape(S, R, 3), applied=np.zeros((S, R, 2)),
+        pose=pose, trig=trig, applied=np.zeros((S, R, 2)),
         obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)), mode=np.full((S, R), VR, i8),
         leaders=np.full((S, R, 2), -1, i8), swf=np.zeros((S, R, SW_FLOATS)),
         swi=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
@@ -141,9 +144,9 @@ def new_state(R, starts, event_rows, traj_rows):
         traj_n=np.zeros((S, 1), i8))
 
 
-ORDER = ('pose', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unresolved', 'ctl',
-         'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts', 'final', 'ev_i', 'ev_f',
-         'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
+ORDER = ('pose', 'trig', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unresolved',
+         'ctl', 'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts', 'final', 'ev_i',
+         'ev_f', 'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
 
 
 def warm(sc):

@@ -26,9 +26,11 @@ def unicycle_rates(pose, u):
     return (v * math.cos(theta), v * math.sin(theta), omega)
 
 
-@jitable
-def rk4_step(pose, u, dt):
-    """One RK4 step of eq. (1) under a command held for ``dt``; the heading is wrapped.
+@jitable(inline=True)
+def rk4_step_trig(pose, c1, s1, u, dt):
+    """One RK4 step of eq. (1) under a command held for ``dt``, given (c1, s1) = (cos, sin)
+    of the pose's heading; returns (the next pose, cos and sin of its heading), so a caller
+    that keeps them computes two fewer sines a step. The heading is wrapped to (-pi, pi].
 
     The input is constant over the step (zero-order hold, as a mobile base applies a
     ``cmd_vel``), so only theta varies inside the stages.
@@ -38,14 +40,22 @@ def rk4_step(pose, u, dt):
     h = 0.5 * dt
     th2 = theta + h * omega
     th4 = theta + dt * omega
-    c1, s1 = math.cos(theta), math.sin(theta)
     c2, s2 = math.cos(th2), math.sin(th2)
     c4, s4 = math.cos(th4), math.sin(th4)
     # stages 2 and 3 see the same heading because theta_dot = omega does not depend on x, y
     k = dt * v / 6.0
+    nxt = (x + k * (c1 + 4.0 * c2 + c4), y + k * (s1 + 4.0 * s2 + s4), th4)
     if th4 > math.pi or th4 <= -math.pi:
         th4 = math.atan2(s4, c4)        # wrapped only when it left (-pi, pi]: atan2 is dear
-    return (x + k * (c1 + 4.0 * c2 + c4), y + k * (s1 + 4.0 * s2 + s4), th4)
+        nxt = (nxt[0], nxt[1], th4)
+        c4, s4 = math.cos(th4), math.sin(th4)
+    return nxt, c4, s4
+
+
+@jitable
+def rk4_step(pose, u, dt):
+    """rk4_step_trig of a pose alone: the next pose."""
+    return rk4_step_trig(pose, math.cos(pose[2]), math.sin(pose[2]), u, dt)[0]
 
 
 @jitable

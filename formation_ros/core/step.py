@@ -7,7 +7,8 @@ switching logic (Fig. 1), fold the metrics, compute each robot's command from wh
 every robot with its model. The odometry twist a robot reports is the command it applied
 during the previous step (zero before the first).
 
-Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3), ``applied``
+Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3), ``trig``
+(R, 2: cos, sin of each pose's heading, kept with it, robot_model.py), ``applied``
 and ``cmd`` (R, 2), the switching state (``switching.py``), the controller state ``ctl``
 (R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R)
 and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final``
@@ -49,9 +50,9 @@ def _relay(held_t, held, obs, applied, n, m, t, R_bar):
 
 
 @jitable
-def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,
-               swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts, final,
-               ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, mode, leaders,
+               swf, swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts,
+               final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
     """Advance one sample from its state over steps pi[I_FROM] <= k < pi[I_TO] (module
     docstring); step I_STEPS observes, records and ends the run."""
     R = len(by_prio)
@@ -125,8 +126,11 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
             cmd[n][0] = v
             cmd[n][1] = w
         for n in range(R):
-            nxt, u, ok = model_step(pi[I_MODEL], _pose(pose, n), (cmd[n][0], cmd[n][1]),
-                                    (applied[n][0], applied[n][1]), dt, limits)
+            nxt, cs, u, ok = model_step(pi[I_MODEL], _pose(pose, n), (trig[n][0], trig[n][1]),
+                                        (cmd[n][0], cmd[n][1]),
+                                        (applied[n][0], applied[n][1]), dt, limits)
+            trig[n][0] = cs[0]
+            trig[n][1] = cs[1]
             if not ok:
                 counts[N_REJECTED] += 1
             pose[n][0] = nxt[0]
@@ -136,12 +140,12 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, 
             applied[n][1] = u[1]
 
 
-def run_samples(pf, pi, prio, by_prio, clearance, pose, applied, obs, cmd, mode, leaders, swf,
-                swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts, final,
-                ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+def run_samples(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, mode, leaders,
+                swf, swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts,
+                final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
     """run_sample for each sample s of arrays with a leading sample axis."""
     for s in range(len(pose)):
-        run_sample(pf, pi, prio, by_prio, clearance, pose[s], applied[s], obs[s], cmd[s],
-                   mode[s], leaders[s], swf[s], swi[s], unresolved[s], ctl[s], active[s],
+        run_sample(pf, pi, prio, by_prio, clearance, pose[s], trig[s], applied[s], obs[s],
+                   cmd[s], mode[s], leaders[s], swf[s], swi[s], unresolved[s], ctl[s], active[s],
                    held_t[s], held[s], min_pair[s], max_range[s], counts[s], final[s],
                    ev_i[s], ev_f[s], ev_n[s], traj_t[s], traj[s], traj_mode[s], traj_n[s])

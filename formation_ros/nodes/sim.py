@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
 from ..core.limits import actuator_limits
-from ..core.robot_model import MODELS, model_step
+from ..core.robot_model import MODELS, heading_trig, model_step
 from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
 from . import node_params, qos
@@ -43,6 +43,7 @@ class SimNode(Node):
         sc = self.sc
         self.names = [rb.name for rb in sc.robots]
         self.pose = {rb.name: tuple(rb.pose) for rb in sc.robots}
+        self.trig = {n: heading_trig(p) for n, p in self.pose.items()}
         self.applied = {n: (0.0, 0.0) for n in self.names}
         self.latest = {n: None for n in self.names}        # (ns received, (v, w), stamp ns)
         self.pending = {}
@@ -165,8 +166,9 @@ class SimNode(Node):
 
     def integrate(self, commands):
         for n in self.names:
-            self.pose[n], self.applied[n], _ = model_step(
-                self.model, self.pose[n], commands[n], self.applied[n], self.dt, self.limits)
+            self.pose[n], self.trig[n], self.applied[n], _ = model_step(
+                self.model, self.pose[n], self.trig[n], commands[n], self.applied[n], self.dt,
+                self.limits)
 
     def advance(self):
         commands, self.pending = self.pending, {}
