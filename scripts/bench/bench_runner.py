@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Offline runner speed: steps per second on a scenario (default: the paper's outside one).
+"""Offline runner speed (the compiled engine, a batch of one): steps per second on a
+scenario (default: the paper's outside one).
 
 Usage: scripts/bench/bench_runner.py [SCENARIO] [--repeat N]
 Prints steps/s of each repeat and the best; the ratio of the slowest to the fastest repeat
@@ -13,6 +14,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 
+from formation_ros.core.engine import warm  # noqa: E402
 from formation_ros.core.scenario import load_scenario  # noqa: E402
 from formation_ros.paths import resolve_config  # noqa: E402
 from formation_ros.runner import run_scenario  # noqa: E402
@@ -24,6 +26,7 @@ def main():
     ap.add_argument('--repeat', type=int, default=3)
     args = ap.parse_args()
     sc = load_scenario(resolve_config(args.scenario))
+    warm(sc)            # the compile (or the cache load) is not part of the rate
     rates = []
     for i in range(args.repeat):
         t0 = time.perf_counter()

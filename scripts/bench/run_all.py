@@ -42,6 +42,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_LOG_DIR', os.path.join(ROOT, 'runs', 'bench_ros_log'))
 
+from formation_ros.core.engine import warm  # noqa: E402
 from formation_ros.core.scenario import load_scenario  # noqa: E402
 from formation_ros.graph import Graph  # noqa: E402
 from formation_ros.runner import run_scenario  # noqa: E402
@@ -65,6 +66,8 @@ def scenario_file(n, tmp):
 
 
 def runner_rate(path, dt, wall=2.0):
+    """The compiled engine's steps/s (compiled or loaded first: not part of the rate)."""
+    warm(load_scenario(path, [('dt', dt)]))
     duration = 0.5
     while True:
         sc = load_scenario(path, [('dt', dt), ('duration', duration)])
