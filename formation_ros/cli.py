@@ -122,6 +122,9 @@ def cmd_batch(args):
     t0 = time.perf_counter()
     if args.samples < 1:
         raise ScenarioError(f'--samples: expected at least 1, got {args.samples}')
+    for opt, val in (('--chunk', args.chunk), ('--jobs', args.jobs)):
+        if val is not None and val < 1:
+            raise ScenarioError(f'{opt}: expected at least 1, got {val}')
     rows, summary = run_batch(path, args.samples, args.seed, args.spread_xy, args.spread_theta,
                               _overrides(args), args.jobs, args.scheduler, args.chunk)
     summary['wall_seconds'] = time.perf_counter() - t0
@@ -237,7 +240,7 @@ def build_parser():
                     help='run on the Dask cluster of this scheduler (tcp://host:8786) instead '
                          'of a local one; its workers need formation_ros installed')
     bt.add_argument('--chunk', type=int, help='samples per task (default: about 8 tasks '
-                    'per worker, at most 200)')
+                    'per worker thread, at most 100)')
     bt.add_argument('--out', help='output folder (default runs/batch-<scenario>-<seed>)')
     bt.set_defaults(func=cmd_batch)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')

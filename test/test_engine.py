@@ -74,17 +74,30 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
     assert not bad, f"{len(bad)} of {len(got)} samples differ; first: {bad[:3]}"
 
 
-def test_compiled_equals_the_same_functions_run_as_python(monkeypatch):
-    sc = scenario_from_parameters(dict(read_parameter_file(config_path('paper_inside')),
-                                       dt=0.01, duration=3.0))
+@pytest.mark.parametrize('config, over', [
+    ('paper_inside', {'dt': 0.01, 'duration': 3.0}),
+    # automatic P_x, actuator limits, a short range (lost input): the other branches
+    ('paper_outside', {'dt': 0.01, 'duration': 4.0, 'target_design': 'auto', 'v_max': 8.0,
+                       'accel_max': 30.0, 'R_bar': 14.0, 'input_timeout': 0.05}),
+])
+def test_compiled_equals_the_same_functions_run_as_python(config, over):
+    sc = scenario_from_parameters(dict(read_parameter_file(config_path(config)), **over))
     starts = [[list(rb.pose) for rb in sc.robots]]
-    compiled = engine.simulate(sc, starts, record_every=1)[0]
-    monkeypatch.setenv('FORMATION_JIT', '0')
-    python = engine.simulate(sc, starts, record_every=1)[0]
+    compiled = engine.simulate(sc, starts, record_every=1, jit=True)[0]
+    assert engine.kernel(jit=True) is not step.run_samples      # it did compile
+    python = engine.simulate(sc, starts, record_every=1, jit=False)[0]
     assert compiled['event_dicts'] == python['event_dicts']
     assert compiled['metrics'] == python['metrics']
-    np.testing.assert_array_equal(compiled['trajectory']['robots']['follower2'],
-                                  python['trajectory']['robots']['follower2'])
+    for name in compiled['trajectory']['robots']:
+        np.testing.assert_array_equal(compiled['trajectory']['robots'][name],
+                                      python['trajectory']['robots'][name])
+
+
+def test_the_engine_keeps_its_own_cache_whatever_numba_cache_dir_says(monkeypatch):
+    import numba
+    monkeypatch.setenv('NUMBA_CACHE_DIR', '/tmp/somewhere_else')
+    engine.kernel(jit=True)
+    assert numba.config.CACHE_DIR == engine.cache_dir()
 
 
 def test_without_numba_the_engine_runs_as_python_and_says_so(monkeypatch, capsys):
@@ -98,4 +111,4 @@ def test_without_numba_the_engine_runs_as_python_and_says_so(monkeypatch, capsys
 def test_a_small_first_run_is_left_to_python_until_the_engine_is_cached(monkeypatch, tmp_path):
     monkeypatch.setattr(engine, '_COMPILED', None)
     monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))     # nothing compiled there
-    assert engine.kernel(work=engine.COMPILE_PAYS - 1) is step.run_samples
+    assert engine.kernel(work=engine.PYTHON_FIRST_RUN_MAX) is step.run_samples

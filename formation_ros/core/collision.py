@@ -42,15 +42,6 @@ def pair_distance_list(poses, pairs):
     return [norm2(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) for a, b in pairs]
 
 
-def pair_distances(poses, names):
-    """rho_ij (eq. 4) of every pair, both orders as keys: {(a, b): rho, (b, a): rho}."""
-    pairs = robot_pairs(names)
-    out = {}
-    for (a, b), rho in zip(pairs, pair_distance_list(poses, pairs)):
-        out[a, b] = out[b, a] = rho
-    return out
-
-
 def heard_robots(reference, assignment):
     """The robots a follower needs to hear: the reference (VR, eq. 9) and, in l-l, its two
     leaders (eq. 19). Within the communication range R_bar they reach it; beyond, not."""

@@ -21,7 +21,7 @@ from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import INLINED, JITABLE
 from .metrics import COUNTS, summarize
 from .robot_model import MODELS, heading_trig
-from .switching import AUTO, FIXED, SW_FLOATS, SW_INTS, VR, decode_events
+from .switching import SW_FLOATS, SW_INTS, VR, clearances, decode_events, design_code
 
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
@@ -40,9 +40,10 @@ def cache_dir():
     return os.path.join(root, 'numba-' + digest.hexdigest()[:16])
 
 
-# robot-steps below which a run is left to Python when the compiled engine is not cached yet
-# (about a second: Python takes ~17 us a robot-step, compiling ~30 s; docs/performance.md)
-COMPILE_PAYS = 50_000
+# robot-steps up to which a run is left to Python while the compiled engine is not cached
+# (about a second of Python, ~17 us a robot-step); anything longer compiles it once (~25 s,
+# then cached), which later runs amortize (docs/performance.md)
+PYTHON_FIRST_RUN_MAX = 50_000
 
 
 def jit_enabled():
@@ -50,22 +51,23 @@ def jit_enabled():
 
 
 def compiled_cached():
-    """Is the compiled engine of this core's text on disk?"""
-    return any(pathlib.Path(cache_dir()).glob('**/*run_samples*.nbi'))
+    """Is the compiled engine of this core's text, for this Python, on disk?"""
+    tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
+    return any(pathlib.Path(cache_dir()).glob(f'**/*run_samples*.{tag}.nbi'))
 
 
 def kernel(work=None, jit=None):
-    """``run_samples``, compiled (loaded from the cache when it is there); the same function
-    as Python when FORMATION_JIT=0, or when ``work`` (robot-steps) is too small to pay for
-    compiling it the first time. Both give the same floats (tested)."""
+    """``run_samples``, compiled (loaded from the cache when it is there), or the same
+    function as Python: when ``jit`` is False or FORMATION_JIT=0, or (``jit`` None) when
+    ``work`` (robot-steps) is at most PYTHON_FIRST_RUN_MAX and nothing is compiled yet.
+    Both give the same floats (tested)."""
     global _COMPILED, _NO_NUMBA_SAID
-    if not jit_enabled():
+    if jit is False or not jit_enabled():
         return step.run_samples
-    if _COMPILED is None and not jit and work is not None and work < COMPILE_PAYS and \
-            not compiled_cached():
+    if _COMPILED is None and jit is None and work is not None and \
+            work <= PYTHON_FIRST_RUN_MAX and not compiled_cached():
         return step.run_samples
     if _COMPILED is None:
-        os.environ.setdefault('NUMBA_CACHE_DIR', cache_dir())     # read at numba's import
         try:
             import numba
         except ImportError:
@@ -75,8 +77,12 @@ def kernel(work=None, jit=None):
                       file=sys.stderr, flush=True)
                 _NO_NUMBA_SAID = True
             return step.run_samples
+        # always this cache (not a NUMBA_CACHE_DIR of the environment): numba keys its own by
+        # the compiled function's file alone, and would load stale code after an edit of
+        # another core file
+        numba.config.CACHE_DIR = cache_dir()
         if not compiled_cached():
-            print(f'formation: compiling the engine (once, about 30 s; cached in '
+            print(f'formation: compiling the engine (once, about 25 s; cached in '
                   f'{cache_dir()})', file=sys.stderr, flush=True)
         from numba.extending import register_jitable
         for fn in JITABLE:
@@ -88,8 +94,8 @@ def kernel(work=None, jit=None):
 
 
 def parameters(sc, record_every):
-    """(pf, pi, prio, by_prio, clearance) of a Scenario for run_samples."""
-    pf = np.zeros(step.PF_SIZE)
+    """(param_f, param_i, prio, by_prio, clearance) of a Scenario for run_samples."""
+    param_f = np.zeros(step.PF_SIZE)
     u_r = sc.path.u_r
     for index, value in ((step.P_D, sc.D), (step.P_d, sc.d), (step.P_R_BAR, sc.R_bar),
                          (step.P_T_R, sc.T_r), (step.P_GAIN0, sc.gain[0]),
@@ -103,20 +109,20 @@ def parameters(sc, record_every):
                          (step.P_U_R0, u_r[0]), (step.P_U_R1, u_r[1]),
                          (step.P_SINE_AMPLITUDE, sc.path.sine_amplitude),
                          (step.P_SINE_PERIOD, sc.path.sine_period)):
-        pf[index] = value
-    pi = np.zeros(step.PI_SIZE, dtype=np.int64)
-    pi[step.I_P], pi[step.I_Q] = sc.p, sc.q
-    pi[step.I_DESIGN] = AUTO if sc.target_design == 'auto' else FIXED
-    pi[step.I_PATH] = sc.path.code
-    pi[step.I_STEPS] = sc.steps
-    pi[step.I_RECORD_EVERY] = record_every
-    pi[step.I_FILTER] = FILTERS[sc.safety_filter]
-    pi[step.I_MODEL] = MODELS[sc.robot_model]
-    pi[step.I_FROM], pi[step.I_TO] = 0, sc.steps + 1
+        param_f[index] = value
+    param_i = np.zeros(step.PI_SIZE, dtype=np.int64)
+    param_i[step.I_P], param_i[step.I_Q] = sc.p, sc.q
+    param_i[step.I_DESIGN] = design_code(sc)
+    param_i[step.I_PATH] = sc.path.code
+    param_i[step.I_STEPS] = sc.steps
+    param_i[step.I_RECORD_EVERY] = record_every
+    param_i[step.I_FILTER] = FILTERS[sc.safety_filter]
+    param_i[step.I_MODEL] = MODELS[sc.robot_model]
+    param_i[step.I_FROM], param_i[step.I_TO] = 0, sc.steps + 1
     prio = np.array([rb.priority for rb in sc.robots], dtype=np.int64)
     by_prio = np.argsort(prio, kind='stable').astype(np.int64)
-    clearance = np.array([rb.clearance or (0.0, 0.0) for rb in sc.robots], dtype=float)
-    return pf, pi, prio, by_prio, clearance
+    clearance = np.array(clearances(sc), dtype=float)
+    return param_f, param_i, prio, by_prio, clearance
 
 
 def new_state(R, starts, event_rows, traj_rows):
@@ -133,8 +139,8 @@ def new_state(R, starts, event_rows, traj_rows):
     return dict(
         pose=pose, trig=trig, applied=np.zeros((S, R, 2)),
         obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)), mode=np.full((S, R), VR, i8),
-        leaders=np.full((S, R, 2), -1, i8), swf=np.zeros((S, R, SW_FLOATS)),
-        swi=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
+        leaders=np.full((S, R, 2), -1, i8), phase_f=np.zeros((S, R, SW_FLOATS)),
+        phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=np.zeros((S, R)),
@@ -144,9 +150,9 @@ def new_state(R, starts, event_rows, traj_rows):
         traj_n=np.zeros((S, 1), i8))
 
 
-ORDER = ('pose', 'trig', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'swf', 'swi', 'unresolved',
-         'ctl', 'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts', 'final', 'ev_i',
-         'ev_f', 'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
+ORDER = ('pose', 'trig', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'phase_f', 'phase_i',
+         'unresolved', 'ctl', 'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts',
+         'final', 'ev_i', 'ev_f', 'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
 
 
 def warm(sc):
@@ -167,23 +173,23 @@ def advance(run, prm, state, steps, progress):
         run(*prm, *(state[k] for k in ORDER))
         return
     from tqdm import tqdm
-    pi = prm[1]
+    param_i = prm[1]
     segment = max(1, (steps + 1) // 100)
     with tqdm(total=steps + 1, unit='step', unit_scale=True, disable=None,
               desc='run') as bar:
         for first in range(0, steps + 1, segment):
-            pi[step.I_FROM], pi[step.I_TO] = first, min(first + segment, steps + 1)
+            param_i[step.I_FROM], param_i[step.I_TO] = first, min(first + segment, steps + 1)
             run(*prm, *(state[k] for k in ORDER))
-            bar.update(pi[step.I_TO] - first)
-    pi[step.I_FROM], pi[step.I_TO] = 0, steps + 1
+            bar.update(param_i[step.I_TO] - first)
+    param_i[step.I_FROM], param_i[step.I_TO] = 0, steps + 1
 
 
 def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None):
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
     'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
     (recorded every ``record_every`` steps and at the end; None: only start and end).
-    ``progress``: a bar on a terminal (None: when the run is long); ``jit``: compile even a
-    small run (None: kernel() decides)."""
+    ``progress``: a bar on a terminal (None: when the run is long); ``jit``: True compiled,
+    False as Python, None as kernel() decides."""
     names = [rb.name for rb in sc.robots]
     R = len(names)
     every = record_every or max(sc.steps, 1)

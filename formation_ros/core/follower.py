@@ -17,7 +17,7 @@ import typing
 from .events import (K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR,
                      emit, new_buffers)
 from .jit import jitable
-from .limits import apply_limits
+from .limits import actuator_limits, apply_limits
 from .ll_control import ll_control, ll_distances
 from .switching import STATUS_NAMES, decode_events
 from .terminal_attractor import attractor_gain
@@ -28,8 +28,8 @@ ST_OK, ST_NO_REFERENCE, ST_NO_LEADERS, ST_NO_SUPERVISION = range(4)
 # a follower's controller state: phase start (nan: none), z0 (2), alpha (2), last command (2)
 C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
 CTL_FLOATS = 7
-# safety filters (the stage between the nominal law and the saturation)
 MONITOR_FLAGS = 5           # input_lost, limited, saturated, singular, filtered
+# safety filters (the stage between the nominal law and the saturation)
 NO_FILTER = 0
 FILTERS = {'none': NO_FILTER}
 
@@ -77,9 +77,11 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
 
 
 @jitable(inline=True)
-def safety_filter(kind, v, w):
-    """The filter stage: (v, omega, acted). ``NO_FILTER`` passes the command on; a filter
-    that changes it says so (acted: a 'filtered' episode and a counted step)."""
+def safety_filter(kind, v, w, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
+                  leader_speeds):
+    """The filter stage, given the nominal (v, omega), the follower's pose and what it hears
+    (the reference; in l-l its leaders): (v, omega, acted). ``NO_FILTER`` passes the command
+    on; a filter that changes it says so (acted: a 'filtered' episode and a counted step)."""
     return v, w, False
 
 
@@ -107,7 +109,8 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
         l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold)
-    v, w, filtered = safety_filter(filter_kind, v, w)
+    v, w, filtered = safety_filter(filter_kind, v, w, own, has_ref, ref_pose, v_r, ll,
+                                   has_leaders, leader_poses, leader_speeds)
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, v_bound,
                                                         omega_bound, dt, limits)
     return v, w, status, singular, saturated, limited, filtered, dist
@@ -172,12 +175,8 @@ class FollowerController:
         self.clearance = rb.clearance
         self.ctl = [math.nan] + [0.0] * (CTL_FLOATS - 1)
         self.dt = sc.dt if dt is None else dt
-        self.limits = (sc.v_max, sc.omega_max, sc.accel_max, sc.alpha_max)
+        self.limits = actuator_limits(sc)
         self.filter = FILTERS[sc.safety_filter]
-
-    @property
-    def previous(self):
-        return (self.ctl[C_V], self.ctl[C_W])
 
     def command(self, own_pose, reference, assignment=None, leaders=None):
         """``reference``: (pose, v_r) or None when the link is down; ``assignment``: the
@@ -234,6 +233,10 @@ class InputHold:
         self.index = {n: i for i, n in enumerate(names)}
         self.held_t = [-math.inf] * len(names)
         self.held = [[0.0] * 4 for _ in names]
+
+    def knows(self, name):
+        """Is ``name`` a robot this hold keeps (one of the scenario's)?"""
+        return name in self.index
 
     def put(self, name, t, state):
         hold_put(self.held_t, self.held, self.index[name], t, state[0], state[1])

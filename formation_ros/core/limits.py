@@ -40,7 +40,3 @@ def apply_limits(u, u_prev, dt, limits):
 def actuator_limits(sc):
     """(v_max, omega_max, accel_max, alpha_max) of a Scenario."""
     return (sc.v_max, sc.omega_max, sc.accel_max, sc.alpha_max)
-
-
-def limits_active(sc):
-    return limits_on(actuator_limits(sc))

@@ -13,7 +13,7 @@ import re
 import yaml
 
 from .follower import FILTERS
-from .reference import PATHS, path_command
+from .reference import PATHS
 from .robot_model import MODELS
 from .terminal_attractor import check_exponent
 from .virtual_robot import check_clearance
@@ -125,11 +125,8 @@ class ReferencePath:
 
     @property
     def code(self):
+        """The path's code for reference.path_command (its command at time t)."""
         return PATHS.index(self.kind)
-
-    def command(self, t):
-        """The reference's (v_r, omega_r) at time t: a smooth path (assumption iii)."""
-        return path_command(self.code, self.u_r, self.sine_amplitude, self.sine_period, t)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -9,11 +9,12 @@ during the previous step (zero before the first).
 
 Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3), ``trig``
 (R, 2: cos, sin of each pose's heading, kept with it, robot_model.py), ``applied``
-and ``cmd`` (R, 2), the switching state (``switching.py``), the controller state ``ctl``
-(R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R)
-and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final``
-(R,), the events, the
-trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R), ``traj_n`` (1,).
+and ``cmd`` (R, 2), the switching state (``mode``, ``leaders``, the l-l phase ``phase_f``
+and ``phase_i``, ``unresolved``: switching.py), the controller state ``ctl`` (R,
+CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R) and
+``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final`` (R,),
+the events, the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R),
+``traj_n`` (1,).
 """
 
 from .collision import robot_distance
@@ -27,7 +28,7 @@ from .robot_model import model_step
 from .switching import LL, S_LD0, S_LD1, S_T0, switching_update
 from .timebase import step_time
 
-# the scenario's numbers, in the float vector ``pf`` and the integer vector ``pi``
+# the scenario's numbers, in the float vector ``param_f`` and the integer vector ``param_i``
 (P_D, P_d, P_R_BAR, P_T_R, P_GAIN0, P_GAIN1, P_LD0, P_LD1, P_MARGIN, P_SINGULAR, P_V_BOUND,
  P_OMEGA_BOUND, P_V_MAX, P_OMEGA_MAX, P_ACCEL_MAX, P_ALPHA_MAX, P_INPUT_TIMEOUT, P_DT, P_U_R0,
  P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD) = range(22)
@@ -50,29 +51,30 @@ def _relay(held_t, held, obs, applied, n, m, t, R_bar):
 
 
 @jitable
-def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, mode, leaders,
-               swf, swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts,
-               final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
-    """Advance one sample from its state over steps pi[I_FROM] <= k < pi[I_TO] (module
+def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, obs, cmd,
+               mode, leaders, phase_f, phase_i, unresolved, ctl, active, held_t, held, min_pair,
+               max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+    """Advance one sample from its state over steps I_FROM <= k < I_TO of param_i (module
     docstring); step I_STEPS observes, records and ends the run."""
     R = len(by_prio)
     ref = 0
-    D, d, R_bar, T_r, dt = pf[P_D], pf[P_d], pf[P_R_BAR], pf[P_T_R], pf[P_DT]
-    gain = (pf[P_GAIN0], pf[P_GAIN1])
-    l_fixed = (pf[P_LD0], pf[P_LD1])
-    u_r = (pf[P_U_R0], pf[P_U_R1])
-    limits = (pf[P_V_MAX], pf[P_OMEGA_MAX], pf[P_ACCEL_MAX], pf[P_ALPHA_MAX])
-    timeout = pf[P_INPUT_TIMEOUT]
-    p, q, steps, every = pi[I_P], pi[I_Q], pi[I_STEPS], pi[I_RECORD_EVERY]
-    for k in range(pi[I_FROM], min(pi[I_TO], steps + 1)):
+    D, d, R_bar = param_f[P_D], param_f[P_d], param_f[P_R_BAR]
+    T_r, dt = param_f[P_T_R], param_f[P_DT]
+    gain = (param_f[P_GAIN0], param_f[P_GAIN1])
+    l_fixed = (param_f[P_LD0], param_f[P_LD1])
+    u_r = (param_f[P_U_R0], param_f[P_U_R1])
+    limits = (param_f[P_V_MAX], param_f[P_OMEGA_MAX], param_f[P_ACCEL_MAX], param_f[P_ALPHA_MAX])
+    timeout = param_f[P_INPUT_TIMEOUT]
+    p, q, steps, every = param_i[I_P], param_i[I_Q], param_i[I_STEPS], param_i[I_RECORD_EVERY]
+    for k in range(param_i[I_FROM], min(param_i[I_TO], steps + 1)):
         t = step_time(k, dt)
         for n in range(R):
             obs[n][0] = pose[n][0]
             obs[n][1] = pose[n][1]
             obs[n][2] = wire_heading(pose[n][2])
         switching_update(t, obs, prio, by_prio, clearance, ref, D, d, R_bar, T_r,
-                         pi[I_DESIGN], l_fixed, pf[P_MARGIN], mode, leaders, swf, swi,
-                         unresolved, ev_i, ev_f, ev_n)
+                         param_i[I_DESIGN], l_fixed, param_f[P_MARGIN], mode, leaders, phase_f,
+                         phase_i, unresolved, ev_i, ev_f, ev_n)
         metrics_update(t, obs, ref, min_pair, max_range)
         if k % every == 0 or k == steps:
             row = traj_n[0]
@@ -87,13 +89,14 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, 
         if k == steps:
             final_formation_errors(obs, ref, clearance, final)
             break
-        u = reference_command(pi[I_PATH], u_r, pf[P_SINE_AMPLITUDE], pf[P_SINE_PERIOD], t,
-                              (applied[ref][0], applied[ref][1]), dt, limits)
+        u = reference_command(param_i[I_PATH], u_r, param_f[P_SINE_AMPLITUDE],
+                              param_f[P_SINE_PERIOD], t, (applied[ref][0], applied[ref][1]), dt,
+                              limits)
         cmd[ref][0] = u[0]
         cmd[ref][1] = u[1]
         for n in range(1, R):
             ll = mode[n] == LL
-            a, b = leaders[n][0], leaders[n][1]
+            a, b = (leaders[n][0], leaders[n][1]) if ll else (ref, ref)
             _relay(held_t[n], held[n], obs, applied, n, ref, t, R_bar)
             if ll:
                 if a != ref:
@@ -103,14 +106,14 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, 
             has_ref = hold_fresh(held_t[n], ref, t, timeout)
             has_leaders = ll and hold_fresh(held_t[n], a, t, timeout) and \
                 hold_fresh(held_t[n], b, t, timeout)
-            hn = held[n]
+            heard = held[n]
             v, w, status, singular, saturated, limited, filtered, _ = follower_command(
-                ctl[n], _pose(obs, n), has_ref, _pose(hn, ref), hn[ref][3], ll, has_leaders,
-                (_pose(hn, a), _pose(hn, b)), (hn[a][3], hn[b][3]),
-                (swf[n][S_LD0], swf[n][S_LD1]), swf[n][S_T0], (clearance[n][0],
+                ctl[n], _pose(obs, n), has_ref, _pose(heard, ref), heard[ref][3], ll, has_leaders,
+                (_pose(heard, a), _pose(heard, b)), (heard[a][3], heard[b][3]),
+                (phase_f[n][S_LD0], phase_f[n][S_LD1]), phase_f[n][S_T0], (clearance[n][0],
                                                                clearance[n][1]),
-                gain, D, p, q, T_r, pf[P_SINGULAR], pi[I_FILTER], pf[P_V_BOUND],
-                pf[P_OMEGA_BOUND], dt, limits)
+                gain, D, p, q, T_r, param_f[P_SINGULAR], param_i[I_FILTER], param_f[P_V_BOUND],
+                param_f[P_OMEGA_BOUND], dt, limits)
             if status != ST_OK:
                 counts[N_NO_LINK] += 1
             if singular:
@@ -126,7 +129,7 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, 
             cmd[n][0] = v
             cmd[n][1] = w
         for n in range(R):
-            nxt, cs, u, ok = model_step(pi[I_MODEL], _pose(pose, n), (trig[n][0], trig[n][1]),
+            nxt, cs, u, ok = model_step(param_i[I_MODEL], _pose(pose, n), (trig[n][0], trig[n][1]),
                                         (cmd[n][0], cmd[n][1]),
                                         (applied[n][0], applied[n][1]), dt, limits)
             trig[n][0] = cs[0]
@@ -140,12 +143,13 @@ def run_sample(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, 
             applied[n][1] = u[1]
 
 
-def run_samples(pf, pi, prio, by_prio, clearance, pose, trig, applied, obs, cmd, mode, leaders,
-                swf, swi, unresolved, ctl, active, held_t, held, min_pair, max_range, counts,
-                final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+def run_samples(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, obs, cmd,
+                mode, leaders, phase_f, phase_i, unresolved, ctl, active, held_t, held, min_pair,
+                max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
     """run_sample for each sample s of arrays with a leading sample axis."""
     for s in range(len(pose)):
-        run_sample(pf, pi, prio, by_prio, clearance, pose[s], trig[s], applied[s], obs[s],
-                   cmd[s], mode[s], leaders[s], swf[s], swi[s], unresolved[s], ctl[s], active[s],
-                   held_t[s], held[s], min_pair[s], max_range[s], counts[s], final[s],
-                   ev_i[s], ev_f[s], ev_n[s], traj_t[s], traj[s], traj_mode[s], traj_n[s])
+        run_sample(param_f, param_i, prio, by_prio, clearance, pose[s], trig[s], applied[s],
+                   obs[s], cmd[s], mode[s], leaders[s], phase_f[s], phase_i[s], unresolved[s],
+                   ctl[s], active[s], held_t[s], held[s], min_pair[s], max_range[s], counts[s],
+                   final[s], ev_i[s], ev_f[s], ev_n[s], traj_t[s], traj[s], traj_mode[s],
+                   traj_n[s])

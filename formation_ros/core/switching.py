@@ -37,9 +37,9 @@ DESIGNS = ('fixed', 'auto', 'auto-fallback')
 # a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b
 S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B = range(7)
 SW_FLOATS = 7
-# ints: case, design, target in area, the robot it collided with
-S_CASE, S_DESIGN, S_IN_AREA, S_OTHER = range(4)
-SW_INTS = 4
+# ints: case, design, target in area
+S_CASE, S_DESIGN, S_IN_AREA = range(3)
+SW_INTS = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,19 +94,19 @@ def formation_target(reference_pose, clearance):
 
 
 @jitable
-def _phase_row(ev_i, ev_f, row, n, leaders, swf, swi):
+def _phase_row(ev_i, ev_f, row, n, leaders, phase_f, phase_i):
     """Copy robot n's l-l phase into event row ``row``."""
     ev_i[row][EI_L1] = leaders[n][0]
     ev_i[row][EI_L2] = leaders[n][1]
-    ev_i[row][EI_CASE] = swi[n][S_CASE]
-    ev_i[row][EI_DESIGN] = swi[n][S_DESIGN]
-    ev_i[row][EI_IN_AREA] = swi[n][S_IN_AREA]
-    ev_f[row][EF_LD0] = swf[n][S_LD0]
-    ev_f[row][EF_LD1] = swf[n][S_LD1]
-    ev_f[row][EF_TX] = swf[n][S_TX]
-    ev_f[row][EF_TY] = swf[n][S_TY]
-    ev_f[row][EF_THETA_A] = swf[n][S_THETA_A]
-    ev_f[row][EF_THETA_B] = swf[n][S_THETA_B]
+    ev_i[row][EI_CASE] = phase_i[n][S_CASE]
+    ev_i[row][EI_DESIGN] = phase_i[n][S_DESIGN]
+    ev_i[row][EI_IN_AREA] = phase_i[n][S_IN_AREA]
+    ev_f[row][EF_LD0] = phase_f[n][S_LD0]
+    ev_f[row][EF_LD1] = phase_f[n][S_LD1]
+    ev_f[row][EF_TX] = phase_f[n][S_TX]
+    ev_f[row][EF_TY] = phase_f[n][S_TY]
+    ev_f[row][EF_THETA_A] = phase_f[n][S_THETA_A]
+    ev_f[row][EF_THETA_B] = phase_f[n][S_THETA_B]
 
 
 @jitable
@@ -199,23 +199,24 @@ def assign_target(lo, a, b, poses, clearance, ref, D, d, R_bar, design, l_fixed,
 
 @jitable
 def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, design,
-                     l_fixed, margin, mode, leaders, swf, swi, unresolved, ev_i, ev_f, ev_n):
+                     l_fixed, margin, mode, leaders, phase_f, phase_i, unresolved, ev_i, ev_f,
+                     ev_n):
     """Fig. 1 at time t for every robot (``poses[i]`` = (x, y, theta) of robot i): phases
     that reached T_r end (return_to_vr), then, in priority order, a robot in VR that
     collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
-    State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``swf[i]``, ``swi[i]`` (the phase),
+    State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``phase_f[i]``, ``phase_i[i]`` (the phase),
     ``unresolved[i]``; events go to the buffers."""
     R = len(by_prio)
     for j in range(R):
         n = by_prio[j]
-        if mode[n] == LL and t - swf[n][S_T0] >= T_r - PHASE_END_TOLERANCE:
+        if mode[n] == LL and t - phase_f[n][S_T0] >= T_r - PHASE_END_TOLERANCE:
             a, b = leaders[n][0], leaders[n][1]
             lf = ll_distances(poses[n], (poses[a], poses[b]), D)
-            err = max(abs(lf[0] - swf[n][S_LD0]), abs(lf[1] - swf[n][S_LD1]))
+            err = max(abs(lf[0] - phase_f[n][S_LD0]), abs(lf[1] - phase_f[n][S_LD1]))
             row = emit(ev_i, ev_f, ev_n, K_RETURN, t, n, -1)
             if row >= 0:
-                _phase_row(ev_i, ev_f, row, n, leaders, swf, swi)
+                _phase_row(ev_i, ev_f, row, n, leaders, phase_f, phase_i)
                 ev_f[row][EF_LF0] = lf[0]
                 ev_f[row][EF_LF1] = lf[1]
                 ev_f[row][EF_LERR] = err
@@ -242,20 +243,19 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
         mode[lo] = LL
         leaders[lo][0] = a
         leaders[lo][1] = b
-        swf[lo][S_T0] = t
-        swf[lo][S_LD0] = l_desired[0]
-        swf[lo][S_LD1] = l_desired[1]
-        swf[lo][S_TX] = target[0]
-        swf[lo][S_TY] = target[1]
-        swf[lo][S_THETA_A] = theta_a
-        swf[lo][S_THETA_B] = theta_b
-        swi[lo][S_CASE] = case
-        swi[lo][S_DESIGN] = des
-        swi[lo][S_IN_AREA] = 1 if inside else 0
-        swi[lo][S_OTHER] = other
+        phase_f[lo][S_T0] = t
+        phase_f[lo][S_LD0] = l_desired[0]
+        phase_f[lo][S_LD1] = l_desired[1]
+        phase_f[lo][S_TX] = target[0]
+        phase_f[lo][S_TY] = target[1]
+        phase_f[lo][S_THETA_A] = theta_a
+        phase_f[lo][S_THETA_B] = theta_b
+        phase_i[lo][S_CASE] = case
+        phase_i[lo][S_DESIGN] = des
+        phase_i[lo][S_IN_AREA] = 1 if inside else 0
         row = emit(ev_i, ev_f, ev_n, K_SWITCH, t, lo, other)
         if row >= 0:
-            _phase_row(ev_i, ev_f, row, lo, leaders, swf, swi)
+            _phase_row(ev_i, ev_f, row, lo, leaders, phase_f, phase_i)
 
 
 STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
@@ -291,15 +291,26 @@ def decode_events(names, ev_i, ev_f, count):
     return out
 
 
-def assignment_of(names, i, leaders, swf, swi):
+def assignment_of(names, i, leaders, phase_f, phase_i):
     """Robot i's l-l phase as the LLAssignment the supervisor sends."""
     return LLAssignment(
         robot=names[i], leaders=(names[int(leaders[i][0])], names[int(leaders[i][1])]),
-        l_desired=(float(swf[i][S_LD0]), float(swf[i][S_LD1])), t_start=float(swf[i][S_T0]),
-        case=CASES[int(swi[i][S_CASE])], design=DESIGNS[int(swi[i][S_DESIGN])],
-        target=(float(swf[i][S_TX]), float(swf[i][S_TY])),
-        target_in_area=bool(swi[i][S_IN_AREA]), theta_a=float(swf[i][S_THETA_A]),
-        theta_b=float(swf[i][S_THETA_B]))
+        l_desired=(float(phase_f[i][S_LD0]), float(phase_f[i][S_LD1])),
+        t_start=float(phase_f[i][S_T0]),
+        case=CASES[int(phase_i[i][S_CASE])], design=DESIGNS[int(phase_i[i][S_DESIGN])],
+        target=(float(phase_f[i][S_TX]), float(phase_f[i][S_TY])),
+        target_in_area=bool(phase_i[i][S_IN_AREA]), theta_a=float(phase_f[i][S_THETA_A]),
+        theta_b=float(phase_f[i][S_THETA_B]))
+
+
+def design_code(sc):
+    """The P_x design of a Scenario as the engine's code (FIXED or AUTO)."""
+    return AUTO if sc.target_design == 'auto' else FIXED
+
+
+def clearances(sc):
+    """(r, l) of every robot in the scenario's order, (0, 0) for the reference."""
+    return [rb.clearance or (0.0, 0.0) for rb in sc.robots]
 
 
 class SwitchingLogic:
@@ -313,13 +324,13 @@ class SwitchingLogic:
         self.index = {n: i for i, n in enumerate(self.names)}
         self.prio = [rb.priority for rb in sc.robots]
         self.by_prio = sorted(range(len(self.names)), key=self.prio.__getitem__)
-        self.clearance = [rb.clearance or (0.0, 0.0) for rb in sc.robots]
-        self.design = AUTO if sc.target_design == 'auto' else FIXED
+        self.clearance = clearances(sc)
+        self.design = design_code(sc)
         R = len(self.names)
         self.mode = [VR] * R
         self.leaders = [[-1, -1] for _ in range(R)]
-        self.swf = [[0.0] * SW_FLOATS for _ in range(R)]
-        self.swi = [[0] * SW_INTS for _ in range(R)]
+        self.phase_f = [[0.0] * SW_FLOATS for _ in range(R)]
+        self.phase_i = [[0] * SW_INTS for _ in range(R)]
         self.unresolved = [0] * R
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.by_prio}
@@ -332,7 +343,7 @@ class SwitchingLogic:
         seen = [poses[n] for n in self.names]
         switching_update(t, seen, self.prio, self.by_prio, self.clearance, 0, sc.D, sc.d,
                          sc.R_bar, sc.T_r, self.design, sc.l_desired, sc.target_margin,
-                         self.mode, self.leaders, self.swf, self.swi, self.unresolved,
+                         self.mode, self.leaders, self.phase_f, self.phase_i, self.unresolved,
                          ev_i, ev_f, ev_n)
         if ev_n[0] == 0:
             return []
@@ -342,8 +353,8 @@ class SwitchingLogic:
         for ev in events:
             i = self.index[ev.robot]
             if ev.kind == SWITCH_TO_LL:
-                self.modes[ev.robot] = assignment_of(self.names, i, self.leaders, self.swf,
-                                                     self.swi)
+                self.modes[ev.robot] = assignment_of(self.names, i, self.leaders, self.phase_f,
+                                                     self.phase_i)
             elif ev.kind == RETURN_TO_VR:
                 self.modes[ev.robot] = None
         return events

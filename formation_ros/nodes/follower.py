@@ -9,8 +9,8 @@ relayed state with a value that is not finite or a stamp far off, are rejected a
 the leaders is held for input_timeout (core.InputHold); older counts as missing and the
 robot stops (zero command) until fresh data returns. In realtime a watchdog
 stops the robot when no supervision arrived for input_timeout (the supervisor is gone).
-Episodes of singular geometry, saturation, actuator limits and lost input are published as
-events on ``events``.
+Episodes of singular geometry, saturation, actuator limits, the safety filter acting and
+lost input are published as events on ``events``.
 """
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -83,6 +83,8 @@ class FollowerNode(RobotNode):
         self.last_supervision = now
         for h in heard:
             field = heard_problem(h, now, self.cfg['max_stamp_age'], self.cfg['max_stamp_lead'])
+            if field is None and not self.hold.knows(h.robot):
+                field = 'name (not a robot of the scenario)'
             if field is None:
                 self.hold.put(h.robot, ns_to_time(h.ns), ((h.x, h.y, h.theta), h.v))
             else:
