@@ -112,3 +112,14 @@ def test_a_small_first_run_is_left_to_python_until_the_engine_is_cached(monkeypa
     monkeypatch.setattr(engine, '_COMPILED', None)
     monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))     # nothing compiled there
     assert engine.kernel(work=engine.PYTHON_FIRST_RUN_MAX) is step.run_samples
+
+
+def test_old_compiled_engines_are_pruned_but_the_last_used(monkeypatch, tmp_path):
+    monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))
+    for i in range(5):
+        old = tmp_path / f'numba-old{i}'
+        old.mkdir()
+        os.utime(old, (1000 + i, 1000 + i))
+    engine.prune_caches(keep=3)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['numba-old2', 'numba-old3',
+                                                          'numba-old4']

@@ -42,9 +42,18 @@ def pair_distance_list(poses, pairs):
     return [norm2(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) for a, b in pairs]
 
 
-def heard_robots(reference, assignment):
+@jitable(inline=True)
+def heard_by(reference, ll, leader1, leader2):
     """The robots a follower needs to hear: the reference (VR, eq. 9) and, in l-l, its two
-    leaders (eq. 19). Within the communication range R_bar they reach it; beyond, not."""
-    if assignment is None:
-        return (reference,)
-    return (reference,) + tuple(n for n in assignment.leaders if n != reference)
+    leaders (eq. 19) that are not the reference; -1 where there is none. Within the
+    communication range R_bar they reach it; beyond, not. (Indices in the engine; any
+    comparable names from Python, as heard_robots.)"""
+    a = leader1 if ll and leader1 != reference else -1
+    b = leader2 if ll and leader2 != reference else -1
+    return reference, a, b
+
+
+def heard_robots(reference, assignment):
+    """heard_by for a follower's name and LLAssignment (None: VR), as a tuple of names."""
+    leaders = assignment.leaders if assignment is not None else (reference, reference)
+    return tuple(m for m in heard_by(reference, assignment is not None, *leaders) if m != -1)

@@ -46,6 +46,16 @@ def cache_dir():
 PYTHON_FIRST_RUN_MAX = 50_000
 
 
+def prune_caches(keep=3):
+    """Remove the compiled engines of older core texts but the ``keep`` used last."""
+    import shutil
+    mine = pathlib.Path(cache_dir())
+    others = sorted((p for p in mine.parent.glob('numba-*') if p != mine),
+                    key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in others[keep:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def jit_enabled():
     return os.environ.get('FORMATION_JIT', '1') != '0'
 
@@ -82,6 +92,7 @@ def kernel(work=None, jit=None):
         # another core file
         numba.config.CACHE_DIR = cache_dir()
         if not compiled_cached():
+            prune_caches()
             print(f'formation: compiling the engine (once, about 25 s; cached in '
                   f'{cache_dir()})', file=sys.stderr, flush=True)
         from numba.extending import register_jitable

@@ -17,7 +17,7 @@ the events, the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K
 ``traj_n`` (1,).
 """
 
-from .collision import robot_distance
+from .collision import heard_by, robot_distance
 from .follower import follower_command, hold_fresh, hold_put, monitor_update, ST_OK
 from .jit import jitable
 from .kinematics import wire_heading
@@ -97,12 +97,9 @@ def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, 
         for n in range(1, R):
             ll = mode[n] == LL
             a, b = (leaders[n][0], leaders[n][1]) if ll else (ref, ref)
-            _relay(held_t[n], held[n], obs, applied, n, ref, t, R_bar)
-            if ll:
-                if a != ref:
-                    _relay(held_t[n], held[n], obs, applied, n, a, t, R_bar)
-                if b != ref:
-                    _relay(held_t[n], held[n], obs, applied, n, b, t, R_bar)
+            for m in heard_by(ref, ll, a, b):
+                if m >= 0:
+                    _relay(held_t[n], held[n], obs, applied, n, m, t, R_bar)
             has_ref = hold_fresh(held_t[n], ref, t, timeout)
             has_leaders = ll and hold_fresh(held_t[n], a, t, timeout) and \
                 hold_fresh(held_t[n], b, t, timeout)
