@@ -166,8 +166,7 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
             for _ in range(min(chunk, samples - first)):
                 cand, r = next(draws)
                 refused += r
-                starts.append([cand[f'{n}.pose'] if i else list(sc.reference.pose)
-                               for i, n in enumerate(names)])
+                starts.append([list(cand[f'{n}.pose']) for n in names])
             futures.add(client.submit(run_chunk, flat, first, starts, pure=False))
         with tqdm(total=samples, unit='run', desc=sc.name,
                   disable=None if progress is None else not progress) as bar:

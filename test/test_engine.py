@@ -123,3 +123,14 @@ def test_old_compiled_engines_are_pruned_but_the_last_used(monkeypatch, tmp_path
     engine.prune_caches(keep=3)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['numba-old2', 'numba-old3',
                                                           'numba-old4']
+
+
+def test_more_events_than_rows_runs_again_with_room_for_all():
+    sc = scenario_from_parameters(dict(read_parameter_file(config_path('paper_outside')),
+                                       dt=0.005, duration=6.0))
+    starts = [[list(rb.pose) for rb in sc.robots]] * 2
+    roomy = engine.simulate(sc, starts)
+    tight = engine.simulate(sc, starts, event_rows=1)
+    assert len(roomy[0]['event_dicts']) > 1
+    assert [r['event_dicts'] for r in tight] == [r['event_dicts'] for r in roomy]
+    assert [r['metrics'] for r in tight] == [r['metrics'] for r in roomy]

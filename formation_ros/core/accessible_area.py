@@ -92,14 +92,11 @@ def target_point(leader1, leader2, l_desired, robot3_point):
 
 
 @jitable
-def _admissible(px, py, reference, leader1, leader2, side3, base, R_bar, need, margin,
+def _admissible(px, py, reference, leader1, leader2, robot3_point, R_bar, need, margin,
                 min_sine):
-    """One candidate of the automatic P_x: the tests of auto_target's docstring."""
-    if not norm2(px - reference[0], py - reference[1]) <= R_bar - margin:
-        return False
-    sidep = (leader2[0] - leader1[0]) * (py - leader1[1]) - \
-        (leader2[1] - leader1[1]) * (px - leader1[0])
-    if not (sidep * side3 > 0.0 and abs(sidep) / base >= margin):
+    """One candidate of the automatic P_x: the tests of auto_point's docstring."""
+    if not in_accessible_area((px, py), reference, leader1, leader2, robot3_point, R_bar,
+                              margin):
         return False
     d1 = norm2(px - leader1[0], py - leader1[1])
     d2 = norm2(px - leader2[0], py - leader2[1])
@@ -146,7 +143,7 @@ def auto_point(reference, leader1, leader2, robot3_point, formation_target, R_ba
                 py = reference[1] + r * math.sin(a)
             else:                   # TG itself: in the 'inside' case the natural choice
                 px, py = tx, ty
-            if _admissible(px, py, reference, leader1, leader2, side3, base, R_bar, need,
+            if _admissible(px, py, reference, leader1, leader2, robot3_point, R_bar, need,
                            margin, min_sine):
                 cost = norm2(px - tx, py - ty)
                 if cost < best:

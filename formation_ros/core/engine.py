@@ -7,6 +7,7 @@ Python instead (slow; for checking that both agree).
 """
 
 import dataclasses
+import functools
 import hashlib
 import math
 import os
@@ -28,16 +29,22 @@ _COMPILED = None
 _NO_NUMBA_SAID = False
 
 
-def cache_dir():
-    """Where numba keeps the compiled engine: keyed by a hash of every core source file
-    (numba itself checks only the file of the function it compiles, not what it calls)."""
+@functools.lru_cache(maxsize=None)
+def core_digest():
+    """A hash of every core source file (read once per process)."""
     digest = hashlib.sha256()
     for path in sorted(CORE.glob('*.py')):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir():
+    """Where numba keeps the compiled engine: keyed by core_digest() (numba itself checks
+    only the file of the function it compiles, not what it calls)."""
     root = os.environ.get('FORMATION_CACHE') or os.path.join(
         os.environ.get('XDG_CACHE_HOME') or os.path.expanduser('~/.cache'), 'formation_ros')
-    return os.path.join(root, 'numba-' + digest.hexdigest()[:16])
+    return os.path.join(root, 'numba-' + core_digest())
 
 
 # robot-steps up to which a run is left to Python while the compiled engine is not cached
@@ -213,21 +220,14 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
     if progress is None:
         progress = work > PROGRESS_WORK
     advance(run, prm, state, sc.steps, progress)
-    over = np.nonzero(state['ev_n'][:, 0] > event_rows)[0]
-    if len(over):               # more events than rows: those samples again, with room
-        rows = int(state['ev_n'][over, 0].max())
-        again = new_state(R, starts[over], rows, traj_rows)
-        run(*prm, *(again[k] for k in ORDER))
-        for k in ORDER:
-            if k in ('ev_i', 'ev_f'):
-                continue
-            state[k][over] = again[k]
-        state['ev_rows_extra'] = dict(zip(over.tolist(), zip(again['ev_i'], again['ev_f'])))
+    most = int(state['ev_n'].max())
+    if most > event_rows:       # more events than rows (rare): run again with room for all
+        state = new_state(R, starts, most, traj_rows)
+        advance(run, prm, state, sc.steps, False)
     out = []
-    extra = state.get('ev_rows_extra', {})
     for s in range(len(starts)):
-        ev_i, ev_f = extra.get(s, (state['ev_i'][s], state['ev_f'][s]))
-        events = decode_events(names, ev_i, ev_f, int(state['ev_n'][s, 0]))
+        events = decode_events(names, state['ev_i'][s], state['ev_f'][s],
+                               int(state['ev_n'][s, 0]))
         dicts = [e.as_dict() for e in events]
         metrics = summarize(names, sc.D, sc.R_bar, dicts, state['min_pair'][s],
                             state['max_range'][s], state['final'][s], state['counts'][s])

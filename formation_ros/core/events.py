@@ -11,6 +11,9 @@ KINDS = (SWITCH_TO_LL, RETURN_TO_VR, UNRESOLVED, 'singular', 'saturated', 'limit
 (K_SWITCH, K_RETURN, K_UNRESOLVED, K_SINGULAR, K_SATURATED, K_LIMITED, K_INPUT_LOST,
  K_RESUMED, K_FILTERED) = range(9)
 
+# a follower's input status (the 'other' of an input_lost event)
+STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
+
 # int columns: kind, robot, leader 1, leader 2, other (a robot, or a status for input_lost),
 # case, design, target_in_area
 EI_KIND, EI_ROBOT, EI_L1, EI_L2, EI_OTHER, EI_CASE, EI_DESIGN, EI_IN_AREA = range(8)

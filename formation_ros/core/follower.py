@@ -15,11 +15,11 @@ import math
 import typing
 
 from .events import (K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR,
-                     emit, new_buffers)
+                     STATUS_NAMES, emit, new_buffers)
 from .jit import jitable
 from .limits import actuator_limits, apply_limits
 from .ll_control import ll_control, ll_distances
-from .switching import STATUS_NAMES, decode_events
+from .switching import decode_events
 from .terminal_attractor import attractor_gain
 from .virtual_robot import vr_tracking_control
 
@@ -210,7 +210,7 @@ class ControllerMonitor:
         self.robot = robot
         self.names = names or [robot]
         self.index = self.names.index(robot)
-        self.active = [0] * 5
+        self.active = [0] * MONITOR_FLAGS
         self.buffers = new_buffers(5)
 
     def update(self, t, cmd):

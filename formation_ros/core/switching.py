@@ -21,7 +21,8 @@ from .collision import collision_function
 from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, EF_THETA_B,
                      EF_TX, EF_TY, EI_CASE, EI_DESIGN, EI_IN_AREA, EI_KIND, EI_L1, EI_L2,
                      EI_OTHER, EI_ROBOT, K_RETURN, K_SWITCH, K_UNRESOLVED, KINDS,
-                     RETURN_TO_VR, SWITCH_TO_LL, UNRESOLVED, emit, new_buffers)
+                     RETURN_TO_VR, STATUS_NAMES, SWITCH_TO_LL, UNRESOLVED, emit,
+                     new_buffers)
 from .jit import jitable, norm2
 from .ll_control import ll_distances, point_ahead
 from .virtual_robot import follower_pose_for
@@ -256,9 +257,6 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
         row = emit(ev_i, ev_f, ev_n, K_SWITCH, t, lo, other)
         if row >= 0:
             _phase_row(ev_i, ev_f, row, lo, leaders, phase_f, phase_i)
-
-
-STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
 
 
 def decode_events(names, ev_i, ev_f, count):
