@@ -26,6 +26,7 @@
     gain: [2.83, 2.83]
     p: 2
     q: 3
+    strategy: paper             # the paper's method as printed (lookahead: docs/safety.md)
     target_design: fixed
     l_desired: [17.0515, 13.8432]
     dt: 0.0001

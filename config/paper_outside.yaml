@@ -27,6 +27,7 @@
     gain: [2.83, 2.83]          # diag(lambda), not given by the paper (see above)
     p: 2
     q: 3
+    strategy: paper             # the paper's method as printed (lookahead: docs/safety.md)
     target_design: fixed        # Table 1 uses constant (l_13^d, l_23^d)
     l_desired: [18.1325, 10.0]  # to leader 1 (the reference) and leader 2 (follower 1)
     dt: 0.0001

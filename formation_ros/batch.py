@@ -89,7 +89,9 @@ def run_chunk(flat, first, starts):
     sc = scenario_from_parameters(flat)
     names = [rb.name for rb in sc.robots]
     return [sample_row(first + k, names, start, res)
-            for k, (start, res) in enumerate(zip(starts, simulate(sc, starts, progress=False)))]
+            for k, (start, res) in enumerate(zip(starts, simulate(
+                sc, starts, progress=False,
+                seeds=[sc.noise_seed + first + k for k in range(len(starts))])))]
 
 
 @contextlib.contextmanager

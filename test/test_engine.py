@@ -58,6 +58,7 @@ def close(a, b, path=''):
 def test_engine_equals_the_scalar_runner_per_sample(case):
     flat = read_parameter_file(config_path(case['config']))
     flat.update(case['overrides'])
+    flat['strategy'] = 'paper'          # the oracle is the paper's method (before lookahead)
     sc = scenario_from_parameters(flat)
     names = [rb.name for rb in sc.robots]
     starts = [[s['starts'][f'{n}.pose'] if f'{n}.pose' in s['starts'] else list(
@@ -67,7 +68,10 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
     for i, (res, want) in enumerate(zip(got, case['samples'])):
         metrics = {k: v for k, v in res['metrics'].items()
                    if k in want['metrics']}
-        diff = close(res['event_dicts'], want['events'], 'events') or close(
+        # the oracle's events predate the phase's own T_r (the scenario's, in paper mode)
+        events = [{k: v for k, v in e.items() if k != 'T_r'} for e in res['event_dicts']]
+        assert all(e['T_r'] in (None, sc.T_r) for e in res['event_dicts'])
+        diff = close(events, want['events'], 'events') or close(
             metrics, want['metrics'], 'metrics')
         if diff:
             bad.append(f'sample {i}: {diff}')

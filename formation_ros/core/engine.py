@@ -20,9 +20,12 @@ from . import step
 from .events import EV_FLOATS, EV_INTS
 from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import INLINED, JITABLE
+from .lookahead import ROLL_FLOATS, lookahead_numbers
 from .metrics import COUNTS, summarize
 from .robot_model import MODELS, heading_trig
-from .switching import SW_FLOATS, SW_INTS, VR, clearances, decode_events, design_code
+from .switching import (STRATEGY_CODES, SW_FLOATS, SW_INTS, VR, clearances, decode_events,
+                        design_code)
+from .terminal_attractor import ATTRACTOR_CODES
 
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
@@ -112,8 +115,10 @@ def kernel(work=None, jit=None):
 
 
 def parameters(sc, record_every):
-    """(param_f, param_i, prio, by_prio, clearance) of a Scenario for run_samples."""
+    """(param_f, param_i, order = (priorities, robots by priority), clearance) of a Scenario
+    for run_samples."""
     param_f = np.zeros(step.PF_SIZE)
+    param_f[step.P_LOOK:] = lookahead_numbers(sc, sc.path.code)
     u_r = sc.path.u_r
     for index, value in ((step.P_D, sc.D), (step.P_d, sc.d), (step.P_R_BAR, sc.R_bar),
                          (step.P_T_R, sc.T_r), (step.P_GAIN0, sc.gain[0]),
@@ -126,7 +131,12 @@ def parameters(sc, record_every):
                          (step.P_INPUT_TIMEOUT, sc.input_timeout), (step.P_DT, sc.dt),
                          (step.P_U_R0, u_r[0]), (step.P_U_R1, u_r[1]),
                          (step.P_SINE_AMPLITUDE, sc.path.sine_amplitude),
-                         (step.P_SINE_PERIOD, sc.path.sine_period)):
+                         (step.P_SINE_PERIOD, sc.path.sine_period),
+                         (step.P_SAFETY_MARGIN, sc.safety_margin),
+                         (step.P_SAFETY_RATE, sc.safety_rate),
+                         (step.P_NOISE_XY, sc.odom_noise[0]), (step.P_NOISE_TH, sc.odom_noise[1]),
+                         (step.P_ROBUST, sc.attractor_robustness),
+                         (step.P_BAND, sc.attractor_band)):
         param_f[index] = value
     param_i = np.zeros(step.PI_SIZE, dtype=np.int64)
     param_i[step.I_P], param_i[step.I_Q] = sc.p, sc.q
@@ -137,14 +147,17 @@ def parameters(sc, record_every):
     param_i[step.I_FILTER] = FILTERS[sc.safety_filter]
     param_i[step.I_MODEL] = MODELS[sc.robot_model]
     param_i[step.I_FROM], param_i[step.I_TO] = 0, sc.steps + 1
+    param_i[step.I_STRATEGY] = STRATEGY_CODES[sc.strategy]
+    param_i[step.I_ATTRACTOR] = ATTRACTOR_CODES[sc.attractor]
     prio = np.array([rb.priority for rb in sc.robots], dtype=np.int64)
     by_prio = np.argsort(prio, kind='stable').astype(np.int64)
     clearance = np.array(clearances(sc), dtype=float)
-    return param_f, param_i, prio, by_prio, clearance
+    return param_f, param_i, np.stack([prio, by_prio]), clearance
 
 
-def new_state(R, starts, event_rows, traj_rows):
-    """The arrays of run_samples for the start poses ``starts`` (S, R, 3)."""
+def new_state(R, starts, event_rows, traj_rows, seeds, delay_steps):
+    """The arrays of run_samples for the start poses ``starts`` (S, R, 3), the noise seeds
+    (S,) and commands ``delay_steps`` late."""
     S = len(starts)
     f, i8 = np.float64, np.int64
     ctl = np.zeros((S, R, CTL_FLOATS))
@@ -155,22 +168,23 @@ def new_state(R, starts, event_rows, traj_rows):
     trig = np.array([[heading_trig(p) for p in sample] for sample in pose.tolist()],
                     dtype=f).reshape(S, R, 2)
     return dict(
-        pose=pose, trig=trig, applied=np.zeros((S, R, 2)),
-        obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)), mode=np.full((S, R), VR, i8),
+        seed=np.asarray(seeds, dtype=i8).reshape(S), pose=pose, trig=trig,
+        applied=np.zeros((S, R, 2)), obs=np.zeros((S, R, 3)), cmd=np.zeros((S, R, 2)),
+        queue=np.zeros((S, R, delay_steps, 2)), roll=np.zeros((S, R, ROLL_FLOATS)),
+        mode=np.full((S, R), VR, i8),
         leaders=np.full((S, R, 2), -1, i8), phase_f=np.zeros((S, R, SW_FLOATS)),
         phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=np.zeros((S, R)),
         ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
-        ev_n=np.zeros((S, 1), i8), traj_t=np.zeros((S, traj_rows)),
-        traj=np.zeros((S, traj_rows, R, 3)), traj_mode=np.zeros((S, traj_rows, R), i8),
-        traj_n=np.zeros((S, 1), i8))
+        ev_n=np.zeros((S, 2), i8), traj_t=np.zeros((S, traj_rows)),
+        traj=np.zeros((S, traj_rows, R, 3)), traj_mode=np.zeros((S, traj_rows, R), i8))
 
 
-ORDER = ('pose', 'trig', 'applied', 'obs', 'cmd', 'mode', 'leaders', 'phase_f', 'phase_i',
-         'unresolved', 'ctl', 'active', 'held_t', 'held', 'min_pair', 'max_range', 'counts',
-         'final', 'ev_i', 'ev_f', 'ev_n', 'traj_t', 'traj', 'traj_mode', 'traj_n')
+ORDER = ('seed', 'pose', 'trig', 'applied', 'obs', 'cmd', 'queue', 'roll', 'mode', 'leaders',
+         'phase_f', 'phase_i', 'unresolved', 'ctl', 'active', 'held_t', 'held', 'min_pair',
+         'max_range', 'counts', 'final', 'ev_i', 'ev_f', 'ev_n', 'traj_t', 'traj', 'traj_mode')
 
 
 def warm(sc):
@@ -202,12 +216,14 @@ def advance(run, prm, state, steps, progress):
     param_i[step.I_FROM], param_i[step.I_TO] = 0, steps + 1
 
 
-def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None):
+def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None,
+             seeds=None):
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
     'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
     (recorded every ``record_every`` steps and at the end; None: only start and end).
     ``progress``: a bar on a terminal (None: when the run is long); ``jit``: True compiled,
-    False as Python, None as kernel() decides."""
+    False as Python, None as kernel() decides; ``seeds``: the odometry noise's seed of each
+    start (default: the scenario's noise_seed plus the start's index)."""
     names = [rb.name for rb in sc.robots]
     R = len(names)
     every = record_every or max(sc.steps, 1)
@@ -216,13 +232,15 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
     prm = parameters(sc, every)
     work = len(starts) * sc.steps * R
     run = kernel(work, jit)
-    state = new_state(R, starts, event_rows, traj_rows)
+    if seeds is None:
+        seeds = [sc.noise_seed + s for s in range(len(starts))]
+    state = new_state(R, starts, event_rows, traj_rows, seeds, sc.delay_steps)
     if progress is None:
         progress = work > PROGRESS_WORK
     advance(run, prm, state, sc.steps, progress)
-    most = int(state['ev_n'].max())
+    most = int(state['ev_n'][:, 0].max())
     if most > event_rows:       # more events than rows (rare): run again with room for all
-        state = new_state(R, starts, most, traj_rows)
+        state = new_state(R, starts, most, traj_rows, seeds, sc.delay_steps)
         advance(run, prm, state, sc.steps, False)
     out = []
     for s in range(len(starts)):
@@ -231,7 +249,7 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
         dicts = [e.as_dict() for e in events]
         metrics = summarize(names, sc.D, sc.R_bar, dicts, state['min_pair'][s],
                             state['max_range'][s], state['final'][s], state['counts'][s])
-        n = int(state['traj_n'][s, 0])
+        n = int(state['ev_n'][s, 1])
         traj = {'t': state['traj_t'][s, :n].tolist(),
                 'robots': {nm: state['traj'][s, :n, i].tolist() for i, nm in enumerate(names)},
                 'mode': {nm: ['ll' if m else 'vr' for m in state['traj_mode'][s, :n, i]]

@@ -6,10 +6,12 @@ from .jit import jitable
 SWITCH_TO_LL = 'switch_to_ll'
 RETURN_TO_VR = 'return_to_vr'
 UNRESOLVED = 'unresolved'
+RANGE_GUARD = 'range_guard'
+STALLED = 'stalled'
 KINDS = (SWITCH_TO_LL, RETURN_TO_VR, UNRESOLVED, 'singular', 'saturated', 'limited',
-         'input_lost', 'resumed', 'filtered')
+         'input_lost', 'resumed', 'filtered', RANGE_GUARD, STALLED)
 (K_SWITCH, K_RETURN, K_UNRESOLVED, K_SINGULAR, K_SATURATED, K_LIMITED, K_INPUT_LOST,
- K_RESUMED, K_FILTERED) = range(9)
+ K_RESUMED, K_FILTERED, K_RANGE_GUARD, K_STALLED) = range(11)
 
 # a follower's input status (the 'other' of an input_lost event)
 STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
@@ -18,9 +20,11 @@ STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')
 # case, design, target_in_area
 EI_KIND, EI_ROBOT, EI_L1, EI_L2, EI_OTHER, EI_CASE, EI_DESIGN, EI_IN_AREA = range(8)
 EV_INTS = 8
-# float columns: t, l_desired (2), target (2), theta_a, theta_b, l_final (2), l_error
-EF_T, EF_LD0, EF_LD1, EF_TX, EF_TY, EF_THETA_A, EF_THETA_B, EF_LF0, EF_LF1, EF_LERR = range(10)
-EV_FLOATS = 10
+# float columns: t, l_desired (2), target (2), theta_a, theta_b, l_final (2), l_error, the
+# phase's T_r
+(EF_T, EF_LD0, EF_LD1, EF_TX, EF_TY, EF_THETA_A, EF_THETA_B, EF_LF0, EF_LF1, EF_LERR,
+ EF_TR) = range(11)
+EV_FLOATS = 11
 
 
 @jitable(inline=True)

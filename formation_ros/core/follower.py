@@ -2,7 +2,7 @@
 calls it as Python through ``FollowerController``):
 
     nominal law (VR tracking, eq. 9, or l-l control, eq. 19, as the mode says)
-      -> safety filter (``safety_filter``: none yet)
+      -> safety filter (``safety_filter``: none, or the speed barrier of safety_layer.py)
       -> saturation to (v_bound, omega_bound), never a NaN
       -> actuator limits (v_max, omega_max, accel_max, alpha_max)
 
@@ -19,8 +19,9 @@ from .events import (K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED
 from .jit import jitable
 from .limits import actuator_limits, apply_limits
 from .ll_control import ll_control, ll_distances
+from .safety_layer import speed_barrier
 from .switching import decode_events
-from .terminal_attractor import attractor_gain
+from .terminal_attractor import ATTRACTOR_CODES, attractor_gain
 from .virtual_robot import vr_tracking_control
 
 OK, NO_REFERENCE, NO_LEADERS, NO_SUPERVISION = STATUS_NAMES
@@ -30,8 +31,14 @@ C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
 CTL_FLOATS = 7
 MONITOR_FLAGS = 5           # input_lost, limited, saturated, singular, filtered
 # safety filters (the stage between the nominal law and the saturation)
-NO_FILTER = 0
-FILTERS = {'none': NO_FILTER}
+NO_FILTER, SPEED_BARRIER = 0, 1
+FILTERS = {'none': NO_FILTER, 'speed_barrier': SPEED_BARRIER}
+
+
+def attractor_of(sc):
+    """(code, robustness, band) of a Scenario's terminal attractor, as nominal_command
+    takes it."""
+    return (ATTRACTOR_CODES[sc.attractor], sc.attractor_robustness, sc.attractor_band)
 
 
 class FollowerCommand(typing.NamedTuple):
@@ -46,15 +53,17 @@ class FollowerCommand(typing.NamedTuple):
     saturated: bool = False  # clipped to (v_bound, omega_bound)
     limited: bool = False    # changed by the actuator limits (v_max, ..., alpha_max)
     filtered: bool = False   # changed by the safety filter
+    filtered_by: str = ''    # the robot whose barrier bound the command
 
 
 @jitable(inline=True)
 def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                     leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
-                    singular_threshold):
+                    singular_threshold, attractor):
     """The nominal law: (v, omega, status, singular, (l_13, l_23)). VR (eq. 9) on the
     reference; l-l (eq. 19) on the two leaders, alpha set at the first step of a phase so
-    that l reaches l^d at T_r (eq. A5). Without its inputs the robot stops."""
+    that l reaches l^d at T_r (eq. A5; T_r is the phase's). ``attractor`` = (code,
+    robustness, band), terminal_attractor.py. Without its inputs the robot stops."""
     if not ll:
         ctl[C_PHASE] = math.nan
         if not has_ref:
@@ -72,17 +81,20 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
         ctl[C_A1] = attractor_gain(ctl[C_Z1], T_r, p, q)
     res = ll_control(own, leader_poses, leader_speeds, l_desired, (ctl[C_Z0], ctl[C_Z1]),
                      (ctl[C_A0], ctl[C_A1]), p, q, D, singular_threshold, math.inf,
-                     math.inf)
+                     math.inf, attractor[0], attractor[1], attractor[2])
     return res.v, res.omega, ST_OK, res.singular, res.distances
 
 
 @jitable(inline=True)
-def safety_filter(kind, v, w, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
-                  leader_speeds):
-    """The filter stage, given the nominal (v, omega), the follower's pose and what it hears
-    (the reference; in l-l its leaders): (v, omega, acted). ``NO_FILTER`` passes the command
-    on; a filter that changes it says so (acted: a 'filtered' episode and a counted step)."""
-    return v, w, False
+def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety):
+    """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
+    robot it holds (``held_t``, ``held``: hold_put): (v, omega, by). ``NO_FILTER`` passes the
+    command on; a filter that changes it names the robot that made it (by >= 0: a 'filtered'
+    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar)."""
+    if kind == SPEED_BARRIER:
+        return speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, safety[2],
+                             safety[0], safety[1])
+    return v, w, -1
 
 
 @jitable(inline=True)
@@ -103,32 +115,38 @@ def finish_command(ctl, v, w, singular, v_bound, omega_bound, dt, limits):
 @jitable(inline=True)
 def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                      leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
-                     singular_threshold, filter_kind, v_bound, omega_bound, dt, limits):
+                     singular_threshold, attractor, filter_kind, who, held_t, held, now,
+                     timeout, safety, bounds, dt, limits):
     """The pipeline of the module docstring: (v, omega, status, singular, saturated,
-    limited, filtered, (l_13, l_23))."""
+    limited, filtered by (-1: not), (l_13, l_23)). ``who`` = (this follower, the
+    reference), ``bounds`` = (v_bound, omega_bound)."""
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
-        l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold)
-    v, w, filtered = safety_filter(filter_kind, v, w, own, has_ref, ref_pose, v_r, ll,
-                                   has_leaders, leader_poses, leader_speeds)
-    v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, v_bound,
-                                                        omega_bound, dt, limits)
+        l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor)
+    filtered = -1
+    if status == ST_OK:
+        v, w, filtered = safety_filter(filter_kind, v, w, who[0], own, who[1], held_t, held,
+                                       now, timeout, D, safety)
+    v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, bounds[0],
+                                                        bounds[1], dt, limits)
     return v, w, status, singular, saturated, limited, filtered, dist
 
 
 @jitable(inline=True)
 def monitor_update(active, t, robot, status, singular, saturated, limited, filtered, ev_i,
                    ev_f, ev_n):
-    """Episodes of a follower's command, once each: 'filtered' (the safety filter acted),
+    """Episodes of a follower's command, once each: 'filtered' (the safety filter acted;
+    ``filtered`` is the robot that made it act, -1 for none),
     'input_lost' (no reference or leaders: stopped), 'limited', 'saturated', 'singular' as
     they begin (in that order), 'resumed' when the input is back.
     ``active`` = [input_lost, limited, saturated, singular, filtered]."""
     lost = status != ST_OK
+    acted = filtered >= 0
     if not (active[0] or active[1] or active[2] or active[3] or active[4]) and not lost \
-            and not (singular or saturated or limited or filtered):
+            and not (singular or saturated or limited or acted):
         return
-    if filtered and not active[4]:
-        emit(ev_i, ev_f, ev_n, K_FILTERED, t, robot, -1)
+    if acted and not active[4]:
+        emit(ev_i, ev_f, ev_n, K_FILTERED, t, robot, filtered)
     if lost and not active[0]:
         emit(ev_i, ev_f, ev_n, K_INPUT_LOST, t, robot, status)
     if limited and not active[1]:
@@ -143,7 +161,7 @@ def monitor_update(active, t, robot, status, singular, saturated, limited, filte
     active[1] = 1 if limited else 0
     active[2] = 1 if saturated else 0
     active[3] = 1 if singular else 0
-    active[4] = 1 if filtered else 0
+    active[4] = 1 if acted else 0
 
 
 @jitable(inline=True)
@@ -177,10 +195,17 @@ class FollowerController:
         self.dt = sc.dt if dt is None else dt
         self.limits = actuator_limits(sc)
         self.filter = FILTERS[sc.safety_filter]
+        self.names = [r.name for r in sc.robots]
+        self.index = self.names.index(name)
+        self.attractor = attractor_of(sc)
+        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar)
+        self.nobody = InputHold(0.0, self.names)
 
-    def command(self, own_pose, reference, assignment=None, leaders=None):
+    def command(self, own_pose, reference, assignment=None, leaders=None, hold=None, now=0.0):
         """``reference``: (pose, v_r) or None when the link is down; ``assignment``: the
-        LLAssignment of an l-l phase, None for VR; ``leaders``: name -> (pose, v)."""
+        LLAssignment of an l-l phase, None for VR; ``leaders``: name -> (pose, v);
+        ``hold``: the InputHold of every robot this one hears (the safety filter's input,
+        in the scenario's robot order) at time ``now``."""
         sc = self.sc
         ref_pose, v_r = reference if reference is not None else ((0.0, 0.0, 0.0), 0.0)
         ll = assignment is not None
@@ -190,17 +215,20 @@ class FollowerController:
             a, b = (leaders[n] for n in assignment.leaders)
             poses, speeds = (a[0], b[0]), (a[1], b[1])
             l_desired, t_start = assignment.l_desired, assignment.t_start
+            T_r = assignment.T_r
         else:
             poses, speeds = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), (0.0, 0.0)
-            l_desired, t_start = (0.0, 0.0), 0.0
+            l_desired, t_start, T_r = (0.0, 0.0), 0.0, sc.T_r
+        hold = self.nobody if hold is None else hold
         v, w, status, singular, saturated, limited, filtered, dist = follower_command(
             self.ctl, own_pose, reference is not None, ref_pose, v_r, ll, has_leaders, poses,
-            speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, sc.T_r,
-            sc.singular_threshold, self.filter, sc.v_bound, sc.omega_bound, self.dt,
+            speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, T_r,
+            sc.singular_threshold, self.attractor, self.filter, (self.index, 0), hold.held_t,
+            hold.held, now, hold.timeout, self.safety, (sc.v_bound, sc.omega_bound), self.dt,
             self.limits)
         return FollowerCommand(v, w, 'll' if ll else 'vr', STATUS_NAMES[status], singular,
                                dist if ll and status == ST_OK else (), saturated, limited,
-                               filtered)
+                               filtered >= 0, self.names[filtered] if filtered >= 0 else '')
 
 
 class ControllerMonitor:
@@ -216,9 +244,10 @@ class ControllerMonitor:
     def update(self, t, cmd):
         ev_i, ev_f, ev_n = self.buffers
         ev_n[0] = 0
+        by = self.names.index(cmd.filtered_by) if cmd.filtered_by in self.names else \
+            (self.index if cmd.filtered else -1)
         monitor_update(self.active, t, self.index, STATUS_NAMES.index(cmd.status),
-                       cmd.singular, cmd.saturated, cmd.limited, cmd.filtered, ev_i, ev_f,
-                       ev_n)
+                       cmd.singular, cmd.saturated, cmd.limited, by, ev_i, ev_f, ev_n)
         return decode_events(self.names, ev_i, ev_f, ev_n[0]) if ev_n[0] else []
 
 

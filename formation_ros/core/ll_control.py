@@ -11,7 +11,7 @@ import math
 import typing
 
 from .jit import jitable, norm2
-from .terminal_attractor import attractor_rate
+from .terminal_attractor import PAPER_ATTRACTOR, attractor_law
 
 
 @jitable
@@ -76,8 +76,10 @@ class LLResult(typing.NamedTuple):
 
 @jitable
 def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D,
-               singular_threshold=0.05, v_bound=50.0, omega_bound=50.0):
-    """Eq. (19): u_3 = B_ll^-1 (v_ll + alpha . l_e), l_e = ((l_d - l)^(p/q)) per leader.
+               singular_threshold=0.05, v_bound=50.0, omega_bound=50.0,
+               attractor=PAPER_ATTRACTOR, robustness=0.0, band=1.0):
+    """Eq. (19): u_3 = B_ll^-1 (v_ll + alpha . l_e), l_e = ((l_d - l)^(p/q)) per leader
+    (``attractor``: the paper's eq. 17 or the robust law with ``robustness``, ``band``).
 
     ``z0`` are the errors l_d - l at the start of the phase and ``alpha`` the gains from
     ``attractor_gain``. Near the singular line (|sin(g2 - g1)| < singular_threshold) the
@@ -87,8 +89,10 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
     g1, g2 = ll_geometry(pose3, leader_poses, D)
     l1, c1, s1, cp1 = g1
     l2, c2, s2, cp2 = g2
-    rhs1 = leader_speeds[0] * cp1 + attractor_rate(l_desired[0] - l1, z0[0], alpha[0], p, q)
-    rhs2 = leader_speeds[1] * cp2 + attractor_rate(l_desired[1] - l2, z0[1], alpha[1], p, q)
+    rhs1 = leader_speeds[0] * cp1 + attractor_law(attractor, l_desired[0] - l1, z0[0],
+                                                  alpha[0], p, q, robustness, band)
+    rhs2 = leader_speeds[1] * cp2 + attractor_law(attractor, l_desired[1] - l2, z0[1],
+                                                  alpha[1], p, q, robustness, band)
     sing = abs(c1 * s2 - s1 * c2)
     b11, b12, b21, b22 = c1, D * s1, c2, D * s2
     singular = sing < singular_threshold or l1 == 0.0 or l2 == 0.0

@@ -80,14 +80,44 @@ SCENARIO_PARAMETERS = {
     'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
     'robot_model': Param('string', "How a base moves under a command: 'unicycle' (eq. 1)",
                          'unicycle'),
+    'strategy': Param('string', "Switching strategy: 'paper' (Fig. 1 and sec. 3.4 as printed) "
+                      "or 'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
+                      "law forward; l-l robots stay checked; docs/safety.md)", 'lookahead'),
     'safety_filter': Param('string', "The stage between a follower's nominal law and its "
-                           "saturation: 'none'", 'none'),
+                           "saturation: 'none', 'speed_barrier' or 'auto' (the strategy's: "
+                           "none for paper, speed_barrier for lookahead)", 'auto'),
+    'safety_margin': Param('double', 'speed_barrier: keep every body distance above 2 D + '
+                           'this [m]', 0.25, low=0.0, low_open=False),
+    'safety_rate': Param('double', 'speed_barrier: the barrier rate gamma, h_dot >= -gamma h '
+                         '[1/s]', 4.0, low=0.0),
+    'lookahead_horizon': Param('double', 'lookahead: how long the group is rolled forward '
+                               'after the l-l phase of a candidate P_x [s]', 6.0, low=0.0),
+    'lookahead_dt': Param('double', 'lookahead: step of the rollout [s]', 0.02, low=0.0),
+    'attractor': Param('string', "Terminal attractor of l-l control: 'paper' (eq. 17) or "
+                       "'robust' (eq. 17 plus a bounded term that rejects a disturbance up "
+                       "to attractor_robustness)", 'paper'),
+    'attractor_robustness': Param('double', "attractor 'robust': the disturbance bound rho "
+                                  "on l_dot it rejects [m/s]", 1.0, low=0.0,
+                                  low_open=False),
+    'attractor_band': Param('double', "attractor 'robust': the boundary layer epsilon; "
+                            "|l_d - l| <= epsilon is reached by T_r [m]", 0.02, low=0.0),
+    'odom_noise': Param('double_array', 'Odometry noise: standard deviation of x and y [m] '
+                        'and of theta [rad] of every observed pose (0: exact)', [0.0, 0.0],
+                        length=2, low=0.0, low_open=False),
+    'noise_seed': Param('integer', 'Seed of the odometry noise (a batch adds the sample '
+                        'index)', 0),
+    'command_delay': Param('double', 'Every command reaches its base this late [s], '
+                           'rounded to whole steps', 0.0, low=0.0, low_open=False),
     'mode': Param('string', "Node graph only: 'lockstep' (the sim waits for every command) "
                   "or 'realtime' (wall-clock timers at rate)", 'lockstep'),
     'rate': Param('double', 'Node graph only, realtime: control and sim rate [Hz]', 100.0,
                   low=0.0),
 }
 MODES = ('lockstep', 'realtime')
+STRATEGIES = ('paper', 'lookahead')
+ATTRACTORS = ('paper', 'robust')
+# the safety filter of safety_filter: 'auto', by strategy
+STRATEGY_FILTERS = {'paper': 'none', 'lookahead': 'speed_barrier'}
 
 # Parameters of each robot, under its name.
 ROBOT_PARAMETERS = {
@@ -157,6 +187,17 @@ class Scenario:
     robot_model: str
     safety_filter: str
     dt: float
+    strategy: str
+    safety_margin: float
+    safety_rate: float
+    lookahead_horizon: float
+    lookahead_dt: float
+    attractor: str
+    attractor_robustness: float
+    attractor_band: float
+    odom_noise: tuple
+    noise_seed: int
+    command_delay: float
     duration: float
     mode: str
     rate: float
@@ -178,6 +219,11 @@ class Scenario:
     @property
     def steps(self):
         return int(round(self.duration / self.dt))
+
+    @property
+    def delay_steps(self):
+        """command_delay in whole steps of dt."""
+        return int(round(self.command_delay / self.dt))
 
     def robot(self, name):
         for rb in self.robots:
@@ -331,6 +377,11 @@ def scenario_from_parameters(flat):
         raise ScenarioError(str(exc)) from None
     if val['mode'] not in MODES:
         raise ScenarioError(f"mode: expected one of {MODES}, got {val['mode']!r}")
+    for key, known in (('strategy', STRATEGIES), ('attractor', ATTRACTORS)):
+        if val[key] not in known:
+            raise ScenarioError(f'{key}: expected one of {known}, got {val[key]!r}')
+    if val['safety_filter'] == 'auto':
+        val['safety_filter'] = STRATEGY_FILTERS[val['strategy']]
     for key, known in (('robot_model', MODELS), ('safety_filter', FILTERS)):
         if val[key] not in known:
             raise ScenarioError(f'{key}: expected one of {tuple(known)}, got {val[key]!r}')
@@ -338,6 +389,9 @@ def scenario_from_parameters(flat):
         raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
                             f"{val['target_design']!r}")
     D, d, R_bar = val['D'], val['d'], val['R_bar']
+    if val['lookahead_dt'] < val['dt']:
+        raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
+                            f"{val['lookahead_dt']}")
     if val['dt'] > val['T_r']:
         raise ScenarioError(f"dt: must not exceed T_r = {val['T_r']}, got {val['dt']}")
     # assumption (iii): the reference follows a smooth path with positive velocity
@@ -423,5 +477,10 @@ def scenario_from_parameters(flat):
         v_bound=val['v_bound'], omega_bound=val['omega_bound'], v_max=val['v_max'],
         omega_max=val['omega_max'], accel_max=val['accel_max'], alpha_max=val['alpha_max'],
         input_timeout=val['input_timeout'], robot_model=val['robot_model'],
-        safety_filter=val['safety_filter'], dt=val['dt'],
+        safety_filter=val['safety_filter'], dt=val['dt'], strategy=val['strategy'],
+        safety_margin=val['safety_margin'], safety_rate=val['safety_rate'],
+        lookahead_horizon=val['lookahead_horizon'], lookahead_dt=val['lookahead_dt'],
+        attractor=val['attractor'], attractor_robustness=val['attractor_robustness'],
+        attractor_band=val['attractor_band'], odom_noise=tuple(val['odom_noise']),
+        noise_seed=val['noise_seed'], command_delay=val['command_delay'],
         duration=val['duration'], mode=val['mode'], rate=val['rate'], params=used)

@@ -13,29 +13,34 @@ and ``cmd`` (R, 2), the switching state (``mode``, ``leaders``, the l-l phase ``
 and ``phase_i``, ``unresolved``: switching.py), the controller state ``ctl`` (R,
 CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R) and
 ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final`` (R,),
-the events, the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R),
-``traj_n`` (1,).
+the events (``ev_i``, ``ev_f`` and the counts ``ev_n`` (2,): events, trajectory rows), the
+trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R).
 """
 
 from .collision import heard_by, robot_distance
-from .follower import follower_command, hold_fresh, hold_put, monitor_update, ST_OK
+from .disturbance import delayed_command, observed_pose
+from .follower import NO_FILTER, follower_command, hold_fresh, hold_put, monitor_update, ST_OK
 from .jit import jitable
 from .kinematics import wire_heading
+from .lookahead import LOOK_SIZE
 from .metrics import (N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
                       final_formation_errors, metrics_update)
 from .reference import reference_command
 from .robot_model import model_step
-from .switching import LL, S_LD0, S_LD1, S_T0, switching_update
+from .switching import LL, S_LD0, S_LD1, S_T0, S_TR, switching_update
 from .timebase import step_time
 
 # the scenario's numbers, in the float vector ``param_f`` and the integer vector ``param_i``
 (P_D, P_d, P_R_BAR, P_T_R, P_GAIN0, P_GAIN1, P_LD0, P_LD1, P_MARGIN, P_SINGULAR, P_V_BOUND,
  P_OMEGA_BOUND, P_V_MAX, P_OMEGA_MAX, P_ACCEL_MAX, P_ALPHA_MAX, P_INPUT_TIMEOUT, P_DT, P_U_R0,
- P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD) = range(22)
-PF_SIZE = 22
+ P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD, P_SAFETY_MARGIN, P_SAFETY_RATE, P_NOISE_XY,
+ P_NOISE_TH, P_ROBUST, P_BAND, P_LOOK) = range(29)
+# param_f[P_LOOK:] is the lookahead's vector (lookahead.py)
+PF_SIZE = P_LOOK + LOOK_SIZE
 # I_FROM, I_TO: run_sample advances steps I_FROM <= k < I_TO (the run: 0 to I_STEPS + 1)
-I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL, I_FROM, I_TO = range(10)
-PI_SIZE = 10
+(I_P, I_Q, I_DESIGN, I_PATH, I_STEPS, I_RECORD_EVERY, I_FILTER, I_MODEL, I_FROM, I_TO,
+ I_STRATEGY, I_ATTRACTOR, I_SEED) = range(13)
+PI_SIZE = 13
 
 
 @jitable(inline=True)
@@ -51,11 +56,16 @@ def _relay(held_t, held, obs, applied, n, m, t, R_bar):
 
 
 @jitable
-def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, obs, cmd,
+def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd, queue, roll,
                mode, leaders, phase_f, phase_i, unresolved, ctl, active, held_t, held, min_pair,
-               max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
+               max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode):
     """Advance one sample from its state over steps I_FROM <= k < I_TO of param_i (module
-    docstring); step I_STEPS observes, records and ends the run."""
+    docstring); step I_STEPS observes, records and ends the run. ``order`` = (priorities,
+    robots by priority); ``queue`` (R, delay steps, 2): the commands on their way; ``ev_n``
+    = (events, trajectory rows); param_i[I_SEED]: the sample's odometry noise."""
+    prio, by_prio = order[0], order[1]
+    look = param_f[P_LOOK:]
+    seed = param_i[I_SEED]
     R = len(by_prio)
     ref = 0
     D, d, R_bar = param_f[P_D], param_f[P_d], param_f[P_R_BAR]
@@ -66,27 +76,39 @@ def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, 
     limits = (param_f[P_V_MAX], param_f[P_OMEGA_MAX], param_f[P_ACCEL_MAX], param_f[P_ALPHA_MAX])
     timeout = param_f[P_INPUT_TIMEOUT]
     p, q, steps, every = param_i[I_P], param_i[I_Q], param_i[I_STEPS], param_i[I_RECORD_EVERY]
+    attractor = (param_i[I_ATTRACTOR], param_f[P_ROBUST], param_f[P_BAND])
+    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar)
+    sigma_xy, sigma_th = param_f[P_NOISE_XY], param_f[P_NOISE_TH]
+    hears_all = param_i[I_FILTER] != NO_FILTER
+    bounds = (param_f[P_V_BOUND], param_f[P_OMEGA_BOUND])
     for k in range(param_i[I_FROM], min(param_i[I_TO], steps + 1)):
         t = step_time(k, dt)
         for n in range(R):
-            obs[n][0] = pose[n][0]
-            obs[n][1] = pose[n][1]
-            obs[n][2] = wire_heading(pose[n][2])
+            seen = observed_pose(_pose(pose, n), sigma_xy, sigma_th, seed, k, n)
+            obs[n][0] = seen[0]
+            obs[n][1] = seen[1]
+            obs[n][2] = wire_heading(seen[2])
         switching_update(t, obs, prio, by_prio, clearance, ref, D, d, R_bar, T_r,
-                         param_i[I_DESIGN], l_fixed, param_f[P_MARGIN], mode, leaders, phase_f,
-                         phase_i, unresolved, ev_i, ev_f, ev_n)
-        metrics_update(t, obs, ref, min_pair, max_range)
+                         param_i[I_DESIGN], l_fixed, param_f[P_MARGIN], param_i[I_STRATEGY],
+                         look, roll, mode, leaders, phase_f, phase_i, unresolved, ev_i, ev_f,
+                         ev_n)
+        # the metrics and the record are of the true poses (the odometry's, without noise)
+        metrics_update(t, pose, ref, min_pair, max_range)
         if k % every == 0 or k == steps:
-            row = traj_n[0]
+            row = ev_n[1]
             if row < len(traj_t):
                 traj_t[row] = t
                 for n in range(R):
-                    traj[row][n][0] = obs[n][0]
-                    traj[row][n][1] = obs[n][1]
-                    traj[row][n][2] = obs[n][2]
+                    traj[row][n][0] = pose[n][0]
+                    traj[row][n][1] = pose[n][1]
+                    traj[row][n][2] = wire_heading(pose[n][2])
                     traj_mode[row][n] = mode[n]
-            traj_n[0] = row + 1
+            ev_n[1] = row + 1
         if k == steps:
+            for n in range(R):
+                obs[n][0] = pose[n][0]
+                obs[n][1] = pose[n][1]
+                obs[n][2] = wire_heading(pose[n][2])
             final_formation_errors(obs, ref, clearance, final)
             break
         u = reference_command(param_i[I_PATH], u_r, param_f[P_SINE_AMPLITUDE],
@@ -97,20 +119,27 @@ def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, 
         for n in range(1, R):
             ll = mode[n] == LL
             a, b = (leaders[n][0], leaders[n][1]) if ll else (ref, ref)
-            for m in heard_by(ref, ll, a, b):
-                if m >= 0:
-                    _relay(held_t[n], held[n], obs, applied, n, m, t, R_bar)
+            if hears_all:               # a safety filter hears every robot within R_bar
+                for m in range(R):
+                    if m != n:
+                        _relay(held_t[n], held[n], obs, applied, n, m, t, R_bar)
+            else:
+                for m in heard_by(ref, ll, a, b):
+                    if m >= 0:
+                        _relay(held_t[n], held[n], obs, applied, n, m, t, R_bar)
             has_ref = hold_fresh(held_t[n], ref, t, timeout)
             has_leaders = ll and hold_fresh(held_t[n], a, t, timeout) and \
                 hold_fresh(held_t[n], b, t, timeout)
             heard = held[n]
+            T_phase = phase_f[n][S_TR] if ll else T_r
             v, w, status, singular, saturated, limited, filtered, _ = follower_command(
                 ctl[n], _pose(obs, n), has_ref, _pose(heard, ref), heard[ref][3], ll, has_leaders,
                 (_pose(heard, a), _pose(heard, b)), (heard[a][3], heard[b][3]),
-                (phase_f[n][S_LD0], phase_f[n][S_LD1]), phase_f[n][S_T0], (clearance[n][0],
-                                                               clearance[n][1]),
-                gain, D, p, q, T_r, param_f[P_SINGULAR], param_i[I_FILTER], param_f[P_V_BOUND],
-                param_f[P_OMEGA_BOUND], dt, limits)
+                (phase_f[n][S_LD0], phase_f[n][S_LD1]), phase_f[n][S_T0],
+                (clearance[n][0], clearance[n][1]), gain, D, p, q,
+                T_phase, param_f[P_SINGULAR], attractor,
+                param_i[I_FILTER], (n, ref), held_t[n], held[n], t, timeout, safety, bounds, dt,
+                limits)
             if status != ST_OK:
                 counts[N_NO_LINK] += 1
             if singular:
@@ -119,15 +148,16 @@ def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, 
                 counts[N_SATURATED] += 1
             if limited:
                 counts[N_LIMITED] += 1
-            if filtered:
+            if filtered >= 0:
                 counts[N_FILTERED] += 1
             monitor_update(active[n], t, n, status, singular, saturated, limited, filtered,
                            ev_i, ev_f, ev_n)
             cmd[n][0] = v
             cmd[n][1] = w
         for n in range(R):
-            nxt, cs, u, ok = model_step(param_i[I_MODEL], _pose(pose, n), (trig[n][0], trig[n][1]),
-                                        (cmd[n][0], cmd[n][1]),
+            sent = delayed_command(queue[n], k, (cmd[n][0], cmd[n][1]))
+            nxt, cs, u, ok = model_step(param_i[I_MODEL], _pose(pose, n),
+                                        (trig[n][0], trig[n][1]), sent,
                                         (applied[n][0], applied[n][1]), dt, limits)
             trig[n][0] = cs[0]
             trig[n][1] = cs[1]
@@ -140,13 +170,16 @@ def run_sample(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, 
             applied[n][1] = u[1]
 
 
-def run_samples(param_f, param_i, prio, by_prio, clearance, pose, trig, applied, obs, cmd,
-                mode, leaders, phase_f, phase_i, unresolved, ctl, active, held_t, held, min_pair,
-                max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode, traj_n):
-    """run_sample for each sample s of arrays with a leading sample axis."""
+def run_samples(param_f, param_i, order, clearance, seed, pose, trig, applied, obs, cmd, queue,
+                roll, mode, leaders, phase_f, phase_i, unresolved, ctl, active, held_t, held,
+                min_pair, max_range, counts, final, ev_i, ev_f, ev_n, traj_t, traj, traj_mode):
+    """run_sample for each sample s of arrays with a leading sample axis (``seed``: each
+    sample's noise seed). (CPython calls a function of more than 30 arguments through a
+    tuple, which numba cannot compile: run_sample keeps to 30.)"""
     for s in range(len(pose)):
-        run_sample(param_f, param_i, prio, by_prio, clearance, pose[s], trig[s], applied[s],
-                   obs[s], cmd[s], mode[s], leaders[s], phase_f[s], phase_i[s], unresolved[s],
-                   ctl[s], active[s], held_t[s], held[s], min_pair[s], max_range[s], counts[s],
-                   final[s], ev_i[s], ev_f[s], ev_n[s], traj_t[s], traj[s], traj_mode[s],
-                   traj_n[s])
+        param_i[I_SEED] = seed[s]
+        run_sample(param_f, param_i, order, clearance, pose[s], trig[s], applied[s], obs[s],
+                   cmd[s], queue[s], roll[s], mode[s], leaders[s], phase_f[s], phase_i[s],
+                   unresolved[s], ctl[s], active[s], held_t[s], held[s], min_pair[s],
+                   max_range[s], counts[s], final[s], ev_i[s], ev_f[s], ev_n[s], traj_t[s],
+                   traj[s], traj_mode[s])

@@ -15,32 +15,33 @@ Robots are indices in the scenario's order (0 is the reference).
 import dataclasses
 import math
 
-from .accessible_area import (CASES, auto_point, circles_point, in_accessible_area,
-                              target_case_code)
-from .collision import collision_function
+from .accessible_area import CASES
 from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, EF_THETA_B,
-                     EF_TX, EF_TY, EI_CASE, EI_DESIGN, EI_IN_AREA, EI_KIND, EI_L1, EI_L2,
-                     EI_OTHER, EI_ROBOT, K_RETURN, K_SWITCH, K_UNRESOLVED, KINDS,
-                     RETURN_TO_VR, STATUS_NAMES, SWITCH_TO_LL, UNRESOLVED, emit,
-                     new_buffers)
+                     EF_TR, EF_TX, EF_TY, EI_CASE, EI_DESIGN, EI_IN_AREA, EI_KIND, EI_L1, EI_L2,
+                     EI_OTHER, EI_ROBOT, K_RANGE_GUARD, K_RETURN, K_STALLED, K_SWITCH,
+                     K_UNRESOLVED, KINDS, RANGE_GUARD, RETURN_TO_VR, STALLED, STATUS_NAMES,
+                     SWITCH_TO_LL, UNRESOLVED, emit, new_buffers)
 from .jit import jitable, norm2
-from .ll_control import ll_distances, point_ahead
-from .virtual_robot import follower_pose_for
+from .ll_control import ll_distances
+from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_IN_AREA, S_LD0, S_LD1,
+                       S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR)
+from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_numbers
+from .virtual_robot import formation_error
+from .yielding import (AUTO, DESIGNS, FIXED, LOOKAHEAD, LOOKAHEAD_FALLBACK,
+                       assign_target, colliding_with_higher, colliding_with_new,
+                       formation_target, leaders_for, target_geometry)
 
 __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED',
            'SwitchingLogic', 'formation_target', 'switching_update']
 
 # a phase ends at the first step with t - t_start >= T_r (up to float rounding of k * dt)
 PHASE_END_TOLERANCE = 1e-9
-VR, LL = 0, 1
-FIXED, AUTO, AUTO_FALLBACK = 0, 1, 2
-DESIGNS = ('fixed', 'auto', 'auto-fallback')
-# a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b
-S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B = range(7)
-SW_FLOATS = 7
-# ints: case, design, target in area
-S_CASE, S_DESIGN, S_IN_AREA = range(3)
-SW_INTS = 3
+# the lookahead's progress check (_stalled): every STALL_TIME [s], a robot in VR whose
+# |z_e| is above STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
+STALL_TIME, STALL_ERROR, STALL_RATIO = 2.0, 0.1, 0.9
+# the switching strategy (scenario parameter ``strategy``)
+PAPER, LOOKAHEAD_STRATEGY = 0, 1
+STRATEGY_CODES = {'paper': PAPER, 'lookahead': LOOKAHEAD_STRATEGY}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,11 +53,12 @@ class LLAssignment:
     l_desired: tuple        # (l_13^d, l_23^d)
     t_start: float
     case: str               # 'outside' / 'inside' (sec. 3.4, theta_a < theta_b)
-    design: str             # 'fixed', 'auto' or 'auto-fallback'
+    design: str             # 'fixed', 'auto', 'auto-fallback', 'lookahead', ...
     target: tuple           # P_x, the point robot 3's controlled point reaches
     target_in_area: bool    # P_x inside the accessible area (exact geometry)
     theta_a: float
     theta_b: float
+    T_r: float = math.nan   # the phase's reaching time (the scenario's T_r but lookahead)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,21 +79,16 @@ class Event:
     other: str = ''         # the robot it collided with
     l_final: tuple = ()     # return_to_vr: (l_13, l_23) at the end of the phase
     l_error: float = math.nan
+    T_r: float = math.nan   # switch_to_ll, return_to_vr: the phase's reaching time
 
     def as_dict(self):
         out = dataclasses.asdict(self)
         for key in ('leaders', 'l_desired', 'target', 'l_final'):
             out[key] = list(out[key])
-        for key in ('theta_a', 'theta_b', 'l_error'):
+        for key in ('theta_a', 'theta_b', 'l_error', 'T_r'):
             if math.isnan(out[key]):
                 out[key] = None
         return out
-
-
-@jitable
-def formation_target(reference_pose, clearance):
-    """TG: where a follower stands in formation, its VR on the reference, heading theta_r."""
-    return follower_pose_for(reference_pose, reference_pose[2], clearance[0], clearance[1])
 
 
 @jitable
@@ -108,110 +105,74 @@ def _phase_row(ev_i, ev_f, row, n, leaders, phase_f, phase_i):
     ev_f[row][EF_TY] = phase_f[n][S_TY]
     ev_f[row][EF_THETA_A] = phase_f[n][S_THETA_A]
     ev_f[row][EF_THETA_B] = phase_f[n][S_THETA_B]
-
-
-@jitable
-def _nearest_two(first, second, d_first, d_second, n, dn):
-    """Keep the two nearest (stable: of equals the earlier stays ahead), -1 for none yet."""
-    if first < 0 or dn < d_first:
-        return n, first, dn, d_first
-    if second < 0 or dn < d_second:
-        return first, n, d_first, dn
-    return first, second, d_first, d_second
-
-
-@jitable
-def leaders_for(j, poses, prio, by_prio, D, d, R_bar):
-    """The two l-l leaders of the robot at place j of the priority order (module docstring),
-    by priority, and the first robot it collides with; (-1, -1, other) when it has fewer
-    than two possible leaders."""
-    lo = by_prio[j]
-    me = poses[lo]
-    c1, c2, e1, e2 = -1, -1, 0.0, 0.0
-    other = -1
-    for i in range(j):                          # the ones it collides with, eq. (5)
-        hi = by_prio[i]
-        if collision_function(poses[hi], me, D, d) <= 0.0:
-            if other < 0:
-                other = hi
-            c1, c2, e1, e2 = _nearest_two(c1, c2, e1, e2, hi,
-                                          norm2(poses[hi][0] - me[0], poses[hi][1] - me[1]))
-    if c2 < 0:                                  # then the nearest others within R_bar
-        o1, o2, f1, f2 = -1, -1, 0.0, 0.0
-        for i in range(j):
-            hi = by_prio[i]
-            if hi == c1:
-                continue
-            dn = norm2(poses[hi][0] - me[0], poses[hi][1] - me[1])
-            if dn <= R_bar:
-                o1, o2, f1, f2 = _nearest_two(o1, o2, f1, f2, hi, dn)
-        if c1 < 0:
-            c1, c2 = o1, o2
-        else:
-            c2 = o1
-    if c1 < 0 or c2 < 0:
-        return -1, -1, other
-    if prio[c1] > prio[c2]:
-        c1, c2 = c2, c1
-    return c1, c2, other
+    ev_f[row][EF_TR] = phase_f[n][S_TR]
 
 
 @jitable(inline=True)
-def colliding_with_higher(j, poses, by_prio, D, d):
-    """Does the robot at place j of the priority order collide (eq. 5) with a higher one?"""
-    lo = by_prio[j]
-    for i in range(j):
-        if collision_function(poses[by_prio[i]], poses[lo], D, d) <= 0.0:
-            return True
-    return False
+def _stalled(t, n, poses, clearance, ref, phase_f):
+    """The lookahead's progress check of robot n in VR, every STALL_TIME: is its |z_e| above
+    STALL_ERROR and not below STALL_RATIO of the last checkpoint's (under eq. 10 alone it
+    falls to exp(-lambda STALL_TIME) of it)? A safety layer that holds a robot back, or a
+    path that grazes another robot without a collision (eq. 5), stalls it."""
+    if t - phase_f[n][S_CHECK_T] < STALL_TIME - PHASE_END_TOLERANCE:
+        return False
+    ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
+    err = norm2(ex, ey)
+    last = phase_f[n][S_CHECK_E]
+    phase_f[n][S_CHECK_T] = t
+    phase_f[n][S_CHECK_E] = err
+    return last > 0.0 and err > STALL_ERROR and err > STALL_RATIO * last
 
 
-@jitable
-def assign_target(lo, a, b, poses, clearance, ref, D, d, R_bar, design, l_fixed, margin):
-    """Sec. 3.4 at a switch of robot ``lo`` with leaders a, b: (found, design, P_x,
-    l_desired, case, theta_a, theta_b, P_x in the accessible area)."""
-    l1, l2 = poses[a], poses[b]
-    rp = poses[ref]
-    me = poses[lo]
-    p3 = point_ahead(me, D)
-    tg = formation_target(rp, clearance[lo])
-    if b == ref:
-        center, far = l2, l1
-    else:
-        center, far = l1, l2
-    case, theta_a, theta_b = target_case_code(center, me, far, tg)
-    found = False
-    target = (0.0, 0.0)
-    l_desired = (l_fixed[0], l_fixed[1])
-    if design == FIXED:
-        found, target = circles_point(l1, l2, l_desired, p3)
-        if not found:
-            design = AUTO_FALLBACK
-    if not found:
-        found, target = auto_point(rp, l1, l2, p3, point_ahead(tg, D), R_bar,
-                                   2.0 * (D + d) + D, margin, 0.5)
-        if not found:
-            return False, design, target, l_desired, case, theta_a, theta_b, False
-        l_desired = (norm2(target[0] - l1[0], target[1] - l1[1]),
-                     norm2(target[0] - l2[0], target[1] - l2[1]))
-    inside = in_accessible_area(target, rp, l1, l2, p3, R_bar, 0.0)
-    return True, design, target, l_desired, case, theta_a, theta_b, inside
+@jitable(inline=True)
+def _nearer_pair(lo, a, b, a0, b0, poses, d):
+    """Are leaders a, b nearer robot lo than its leaders a0, b0 by more than d (the
+    farther of each pair; d is the hysteresis that keeps two robots at nearly the same
+    distance from taking turns)?"""
+    if a < 0:
+        return False
+    return _farther(lo, a, b, poses) < _farther(lo, a0, b0, poses) - d
+
+
+@jitable(inline=True)
+def _farther(lo, i, j, poses):
+    """The distance from robot lo of the farther of robots i, j."""
+    return max(norm2(poses[i][0] - poses[lo][0], poses[i][1] - poses[lo][1]),
+               norm2(poses[j][0] - poses[lo][0], poses[j][1] - poses[lo][1]))
 
 
 @jitable
 def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, design,
-                     l_fixed, margin, mode, leaders, phase_f, phase_i, unresolved, ev_i, ev_f,
-                     ev_n):
+                     l_fixed, margin, strategy, look, roll, mode, leaders, phase_f, phase_i,
+                     unresolved, ev_i, ev_f, ev_n):
     """Fig. 1 at time t for every robot (``poses[i]`` = (x, y, theta) of robot i): phases
-    that reached T_r end (return_to_vr), then, in priority order, a robot in VR that
+    that reached their T_r end (return_to_vr), then, in priority order, a robot in VR that
     collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
+    ``strategy`` PAPER: P_x by ``design`` (sec. 3.4), T_r fixed, a robot in l-l is not
+    checked. LOOKAHEAD_STRATEGY: P_x and T_r by lookahead_design (``look``: its numbers,
+    ``roll``: its scratch); a robot in l-l that collides with a higher-priority robot
+    other than its leaders, so that its leaders would now be a pair nearer by more than d,
+    switches again, to a new phase; a phase that carries its robot
+    beyond R_bar - (D + d) from the reference ends there (range_guard, then return_to_vr),
+    and a robot that far stays in VR, which brings it back, before it may switch again; a
+    robot in VR whose formation error stalls (_stalled) switches to a designed phase as if
+    it collided (stalled, then switch_to_ll).
     State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``phase_f[i]``, ``phase_i[i]`` (the phase),
     ``unresolved[i]``; events go to the buffers."""
     R = len(by_prio)
+    guard = R_bar - (D + d)
     for j in range(R):
         n = by_prio[j]
-        if mode[n] == LL and t - phase_f[n][S_T0] >= T_r - PHASE_END_TOLERANCE:
+        if mode[n] != LL:
+            continue
+        # the lookahead's range guard (Theorem 1): a phase that carries its robot to within
+        # D + d of R_bar ends early
+        early = strategy != PAPER and norm2(poses[n][0] - poses[ref][0],
+                                            poses[n][1] - poses[ref][1]) > guard
+        if early:
+            emit(ev_i, ev_f, ev_n, K_RANGE_GUARD, t, n, ref)
+        if early or t - phase_f[n][S_T0] >= phase_f[n][S_TR] - PHASE_END_TOLERANCE:
             a, b = leaders[n][0], leaders[n][1]
             lf = ll_distances(poses[n], (poses[a], poses[b]), D)
             err = max(abs(lf[0] - phase_f[n][S_LD0]), abs(lf[1] - phase_f[n][S_LD1]))
@@ -222,19 +183,43 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
                 ev_f[row][EF_LF1] = lf[1]
                 ev_f[row][EF_LERR] = err
             mode[n] = VR
+            phase_f[n][S_CHECK_T] = t           # the progress check starts afresh
+            phase_f[n][S_CHECK_E] = 0.0
     for j in range(R):
         lo = by_prio[j]
-        if not colliding_with_higher(j, poses, by_prio, D, d):
+        stalled = strategy != PAPER and lo != ref and mode[lo] == VR and _stalled(
+            t, lo, poses, clearance, ref, phase_f)
+        if stalled:
+            emit(ev_i, ev_f, ev_n, K_STALLED, t, lo, -1)
+        elif not colliding_with_higher(j, poses, by_prio, D, d):
             unresolved[lo] = 0
             continue
-        if mode[lo] == LL:
+        if mode[lo] == LL and (strategy == PAPER or not colliding_with_new(
+                j, poses, by_prio, D, d, leaders[lo][0], leaders[lo][1])):
             continue
         a, b, other = leaders_for(j, poses, prio, by_prio, D, d, R_bar)
+        if other < 0:
+            other = a                   # stalled, not colliding: its nearer leader
+        if mode[lo] == LL and not _nearer_pair(lo, a, b, leaders[lo][0], leaders[lo][1],
+                                               poses, d):
+            continue                    # its leaders are still the right ones
+        if strategy != PAPER and norm2(poses[lo][0] - poses[ref][0],
+                                       poses[lo][1] - poses[ref][1]) > guard:
+            continue                    # VR first brings it back within range
         found, des, target, l_desired = False, design, (0.0, 0.0), (0.0, 0.0)
         case, theta_a, theta_b, inside = 0, 0.0, 0.0, False
-        if a >= 0:
+        T_phase = T_r
+        if a >= 0 and strategy == PAPER:
             found, des, target, l_desired, case, theta_a, theta_b, inside = assign_target(
                 lo, a, b, poses, clearance, ref, D, d, R_bar, design, l_fixed, margin)
+        elif a >= 0:
+            found, kept, target, l_desired, T_phase = lookahead_design(
+                lo, j, a, b, t, poses, prio, by_prio, mode, leaders, phase_f, clearance, ref,
+                D, d, R_bar, T_r, margin, look, roll)
+            des = LOOKAHEAD if kept else LOOKAHEAD_FALLBACK
+            if found:
+                case, theta_a, theta_b, inside = target_geometry(lo, a, b, poses, clearance,
+                                                                 ref, D, R_bar, target)
         if not found:
             if unresolved[lo] == 0:
                 emit(ev_i, ev_f, ev_n, K_UNRESOLVED, t, lo, other)
@@ -251,6 +236,7 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
         phase_f[lo][S_TY] = target[1]
         phase_f[lo][S_THETA_A] = theta_a
         phase_f[lo][S_THETA_B] = theta_b
+        phase_f[lo][S_TR] = T_phase
         phase_i[lo][S_CASE] = case
         phase_i[lo][S_DESIGN] = des
         phase_i[lo][S_IN_AREA] = 1 if inside else 0
@@ -273,17 +259,22 @@ def decode_events(names, ev_i, ev_f, count):
                          case=CASES[int(ei[EI_CASE])], design=DESIGNS[int(ei[EI_DESIGN])],
                          target=(float(ef[EF_TX]), float(ef[EF_TY])),
                          target_in_area=bool(ei[EI_IN_AREA]),
-                         theta_a=float(ef[EF_THETA_A]), theta_b=float(ef[EF_THETA_B]))
+                         theta_a=float(ef[EF_THETA_A]), theta_b=float(ef[EF_THETA_B]),
+                         T_r=float(ef[EF_TR]))
             if kind == SWITCH_TO_LL:
                 out.append(Event(kind, float(ef[EF_T]), robot, other=names[other], **phase))
             else:
                 out.append(Event(kind, float(ef[EF_T]), robot,
                                  l_final=(float(ef[EF_LF0]), float(ef[EF_LF1])),
                                  l_error=float(ef[EF_LERR]), **phase))
-        elif kind == UNRESOLVED:
+        elif kind in (UNRESOLVED, RANGE_GUARD):
             out.append(Event(kind, float(ef[EF_T]), robot, other=names[other]))
+        elif kind == STALLED:
+            out.append(Event(kind, float(ef[EF_T]), robot))
         elif kind == 'input_lost':
             out.append(Event(kind, float(ef[EF_T]), robot, other=STATUS_NAMES[other]))
+        elif kind == 'filtered' and other >= 0:
+            out.append(Event(kind, float(ef[EF_T]), robot, other=names[other]))
         else:
             out.append(Event(kind, float(ef[EF_T]), robot))
     return out
@@ -298,7 +289,7 @@ def assignment_of(names, i, leaders, phase_f, phase_i):
         case=CASES[int(phase_i[i][S_CASE])], design=DESIGNS[int(phase_i[i][S_DESIGN])],
         target=(float(phase_f[i][S_TX]), float(phase_f[i][S_TY])),
         target_in_area=bool(phase_i[i][S_IN_AREA]), theta_a=float(phase_f[i][S_THETA_A]),
-        theta_b=float(phase_f[i][S_THETA_B]))
+        theta_b=float(phase_f[i][S_THETA_B]), T_r=float(phase_f[i][S_TR]))
 
 
 def design_code(sc):
@@ -332,6 +323,9 @@ class SwitchingLogic:
         self.unresolved = [0] * R
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.by_prio}
+        self.strategy = STRATEGY_CODES[sc.strategy]
+        self.look = lookahead_numbers(sc, sc.path.code)
+        self.roll = [[0.0] * ROLL_FLOATS for _ in range(R)]
 
     def update(self, t, poses):
         """Advance the logic to time t given every robot's pose; returns this step's events."""
@@ -341,6 +335,7 @@ class SwitchingLogic:
         seen = [poses[n] for n in self.names]
         switching_update(t, seen, self.prio, self.by_prio, self.clearance, 0, sc.D, sc.d,
                          sc.R_bar, sc.T_r, self.design, sc.l_desired, sc.target_margin,
+                         self.strategy, self.look, self.roll,
                          self.mode, self.leaders, self.phase_f, self.phase_i, self.unresolved,
                          ev_i, ev_f, ev_n)
         if ev_n[0] == 0:

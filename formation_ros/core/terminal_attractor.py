@@ -10,6 +10,10 @@ import math
 
 from .jit import jitable
 
+# the attractor of l-l control (scenario parameter ``attractor``)
+PAPER_ATTRACTOR, ROBUST_ATTRACTOR = 0, 1
+ATTRACTOR_CODES = {'paper': PAPER_ATTRACTOR, 'robust': ROBUST_ATTRACTOR}
+
 
 class AttractorExponentError(ValueError):
     """(p, q) outside Omega = {(p, q) | p < q, q odd} (eq. A7)."""
@@ -70,6 +74,34 @@ def attractor_rate(z, z0, alpha, p, q):
     if p % 2 == 0 and z * z0 <= 0.0:
         return 0.0
     return alpha * real_power(z, p, q)
+
+
+@jitable
+def robust_attractor_rate(z, alpha, p, q, rho, band):
+    """The robust attractor (the paper's future work, sec. V): the commanded l_dot =
+    |alpha| sign(z) |z|^(p/q) + rho sat(z / band), two-sided.
+
+    Let the realised rate be l_dot + delta with |delta| <= rho (a noisy distance, a delayed
+    command). Outside the band, V = |z| obeys V_dot <= -|alpha| V^(p/q) - (rho - |delta|)
+    <= -|alpha| V^(p/q): it falls at least as fast as the paper's attractor without a
+    disturbance, so |z| <= band by T_r (eq. A5); inside, the linear term holds it there.
+    The paper's one-sided law has no such margin: a disturbance of either sign leaves a
+    residual error at T_r, and past the target its rate is 0.
+    """
+    if z == 0.0:
+        return 0.0
+    mag = abs(alpha) * abs(z) ** (p / q)
+    s = z / band
+    sat = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
+    return math.copysign(mag, z) + rho * sat
+
+
+@jitable
+def attractor_law(kind, z, z0, alpha, p, q, rho, band):
+    """The commanded l_dot of the scenario's attractor: eq. (17) or the robust one."""
+    if kind == ROBUST_ATTRACTOR:
+        return robust_attractor_rate(z, alpha, p, q, rho, band)
+    return attractor_rate(z, z0, alpha, p, q)
 
 
 @jitable

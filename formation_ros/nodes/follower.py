@@ -37,7 +37,7 @@ class FollowerNode(RobotNode):
         self.lockstep = sc.mode == 'lockstep'
         period = sc.dt if self.lockstep else 1.0 / sc.rate
         self.ctrl = FollowerController(sc, self.robot, dt=period)
-        self.monitor = ControllerMonitor(self.robot)
+        self.monitor = ControllerMonitor(self.robot, [rb.name for rb in sc.robots])
         self.hold = InputHold(sc.input_timeout, [rb.name for rb in sc.robots])
         self.ref = sc.reference.name
         self.rejects = RejectCounter(self)
@@ -123,7 +123,7 @@ class FollowerNode(RobotNode):
                 st = self.hold.get(n, t)
                 if st is not None:
                     leaders[n] = st
-        out = self.ctrl.command(own_pose, reference, asg, leaders)
+        out = self.ctrl.command(own_pose, reference, asg, leaders, self.hold, t)
         self.publish_events(ns, self.monitor.update(t, out))
         self.publish_cmd(ns, out.v, out.omega)
         return out

@@ -1,7 +1,8 @@
 """The sim: integrates every robot's unicycle kinematics and stands in for the ceiling camera.
 
 For each robot it subscribes ``<robot>/cmd_vel`` and publishes ``<robot>/odom`` (ground truth,
-frame 'world', the twist is the command applied during the last step). Modes:
+or with the scenario's odom_noise added; frame 'world', the twist is the command applied
+during the last step; a command_delay holds each command that long). Modes:
   * lockstep: publishes /clock and step k's odometry, waits until every robot's command for
     step k has arrived (matched on stamps when commands are stamped), then integrates. A
     missing command is re-requested (the step is re-published) and, after lockstep_timeout
@@ -19,6 +20,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
+from ..core.disturbance import delayed_command, observed_pose
 from ..core.limits import actuator_limits
 from ..core.robot_model import MODELS, heading_trig, model_step
 from ..core.validation import bad_twist_field
@@ -51,6 +53,9 @@ class SimNode(Node):
         self.dt = sc.dt if self.lockstep else 1.0 / sc.rate
         self.steps = int(round(sc.duration / self.dt))
         self.model = MODELS[sc.robot_model]
+        # the disturbances of the scenario (core/disturbance.py): noisy odometry, late commands
+        self.noise = (sc.odom_noise[0], sc.odom_noise[1], sc.noise_seed)
+        self.queue = {n: [[0.0, 0.0] for _ in range(sc.delay_steps)] for n in self.names}
         self.limits = actuator_limits(sc)
         self.k = 0
         self.started = False
@@ -135,8 +140,11 @@ class SimNode(Node):
         self.step_wall = time.monotonic()
 
     def publish_odometry(self, ns):
-        out = [(n, self.odom_writer[n].encode(ns, self.pose[n], *self.applied[n]))
-               for n in self.names]
+        sxy, sth, seed = self.noise
+        out = [(n, self.odom_writer[n].encode(
+                    ns, observed_pose(self.pose[n], sxy, sth, seed, self.k, i),
+                    *self.applied[n]))
+               for i, n in enumerate(self.names)]
         readers = [r for r in self.in_process if r[0]()]   # as a subscription: none before
         followed = set().union(*(after for _, _, after in readers))
         # a robot nothing follows (the reference) first: on its way while the readers step
@@ -166,8 +174,9 @@ class SimNode(Node):
 
     def integrate(self, commands):
         for n in self.names:
+            sent = delayed_command(self.queue[n], self.k, commands[n])
             self.pose[n], self.trig[n], self.applied[n], _ = model_step(
-                self.model, self.pose[n], self.trig[n], commands[n], self.applied[n], self.dt,
+                self.model, self.pose[n], self.trig[n], sent, self.applied[n], self.dt,
                 self.limits)
 
     def advance(self):

@@ -57,6 +57,9 @@ class SupervisorNode(Node):
         self.followers = [rb.name for rb in sc.followers]
         self.finished = False
         self.events = []
+        # a safety filter hears every robot within R_bar, not only the reference and leaders
+        self.hears_all = sc.safety_filter != 'none'
+        self.everyone = {n: [o for o in self.names if o != n] for n in self.followers}
         self.inbox = {}
         self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
@@ -181,11 +184,13 @@ class SupervisorNode(Node):
         for n in self.followers:
             asg = self.logic.modes[n]
             heard, dropped = [], []
-            for other in heard_robots(self.ref, asg):
+            needed = heard_robots(self.ref, asg)
+            for other in (self.everyone[n] if self.hears_all else needed):
                 if robot_distance(poses[n], poses[other]) > sc.R_bar or \
                         delayed[other] is None or \
                         (drop > 0 and self.rng.random() < drop):
-                    dropped.append(other)
+                    if other in needed:
+                        dropped.append(other)
                 else:
                     heard.append(delayed[other])
             self.dropped_relays += len(dropped)

@@ -92,7 +92,7 @@ def _phase_values(p):
                   l13d=float(p.l_desired[0]), l23d=float(p.l_desired[1]), case=p.case,
                   design=p.design, target_x=float(p.target[0]), target_y=float(p.target[1]),
                   target_in_area=p.target_in_area, theta_a=float(p.theta_a),
-                  theta_b=float(p.theta_b))
+                  theta_b=float(p.theta_b), T_r=float(p.T_r))
 
 
 def _phase_fields(v):
@@ -101,7 +101,8 @@ def _phase_fields(v):
                 l_desired=(float(v['l13d']), float(v['l23d'])), case=v['case'],
                 design=v['design'], target=(float(v['target_x']), float(v['target_y'])),
                 target_in_area=v['target_in_area'] == 'true',
-                theta_a=float(v['theta_a']), theta_b=float(v['theta_b']))
+                theta_a=float(v['theta_a']), theta_b=float(v['theta_b']),
+                T_r=float(v.get('T_r', 'nan')))        # bags before the lookahead: none
 
 
 def _assignment_values(asg):

@@ -1,0 +1,248 @@
+"""The designed strategy's l-l phase ('lookahead'): P_x and T_r chosen at each switch by
+rolling the core's own laws forward (jitable; the engine compiles it, the supervisor calls
+it as Python).
+
+The paper (sec. IV) notes that "the number of collision can be decreased by modifying
+l_13^d, l_23^d and T_r in each occurrence". Here each occurrence is designed: candidate
+points P_x (rings of radius k (D + d), k = 1..RINGS, about the yielding robot's controlled
+point, ANGLES each, and TG's own controlled point) that pass the tests of the automatic
+design (accessible area with a margin, clear of both leaders, off the singular line:
+accessible_area._admissible, with a smaller least sine MIN_SINE: the rollout judges the
+conditioning) are tried nearest TG first. For each, the whole group is rolled forward with
+step ``dt`` from the current poses: the reference along its path, every other follower under
+its current mode (VR, eq. 9, or the rest of its l-l phase, eq. 19), the yielding robot under
+l-l to the candidate for T_c, then for ``horizon`` more. A candidate is kept when, in the
+rollout,
+
+  * it stays 2 D + safety margin from everyone (no contact) and within R_bar - (D + d) of
+    the reference (Theorem 1, with room for the rollout's coarser step and the safety
+    layer it does not model);
+  * during the designed phase its commands stay within the bounds (v_bound, omega_bound,
+    v_max, omega_max) and B_ll is not singular;
+  * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
+    cannot design recursively), it ends in VR within TOL_CONVERGED of its formation target.
+
+T_c is T_r unless the attractor's first rate, |z0| / ((1 - p/q) T_c), would exceed half the
+speed cap; then T_c is stretched so that it does not. When no candidate passes within
+MAX_ROLLOUTS rollouts, the one that stayed clear longest (then: that ended nearest its
+formation target) is taken, and the phase says so
+(design 'lookahead-fallback'), so a run never stalls without an event saying why.
+"""
+
+import math
+
+from .accessible_area import _admissible
+from .jit import jitable, norm2
+from .kinematics import rk4_step
+from .ll_phase import LL, S_LD0, S_LD1, S_T0, S_TR
+from .ll_control import ll_control, ll_distances, point_ahead
+from .reference import path_command
+from .terminal_attractor import attractor_gain
+from .virtual_robot import follower_pose_for, formation_error, vr_tracking_control
+from .yielding import AUTO, assign_target, colliding_with_higher, leaders_for
+
+# candidate P_x: RINGS rings of ANGLES points about robot 3's controlled point, then TG's
+RINGS, ANGLES = 6, 16
+CANDIDATES = RINGS * ANGLES + 1
+MAX_ROLLOUTS = 48
+# the sine of the angle under which P_x sees the two leaders, at least (B_ll conditioned)
+MIN_SINE = 0.1
+TOL_CONVERGED = 0.25        # the rollout's |z_e| at its end [m]
+# the rollout's state per robot (``roll``, R rows): pose, last v, the l-l phase (z0 (2),
+# alpha (2), l_desired (2), end time from the rollout's start, leaders (2)), command (2)
+(R_X, R_Y, R_TH, R_V, R_Z0A, R_Z0B, R_AA, R_AB, R_LDA, R_LDB, R_TEND, R_LA, R_LB, R_CV,
+ R_CW) = range(15)
+ROLL_FLOATS = 15
+# the lookahead's numbers (``look``): horizon, dt, safety margin, v cap, omega cap, u_r (2),
+# sine amplitude, sine period, gain (2), singular threshold, attractor (code, robustness,
+# band), path code, p, q
+(LF_HORIZON, LF_DT, LF_MARGIN, LF_V_CAP, LF_W_CAP, LF_U_R0, LF_U_R1, LF_AMP, LF_PERIOD,
+ LF_GAIN0, LF_GAIN1, LF_SINGULAR, LF_ATTRACTOR, LF_ROBUST, LF_BAND, LF_PATH, LF_P,
+ LF_Q) = range(18)
+LOOK_SIZE = 18
+
+
+def lookahead_numbers(sc, path_code):
+    """The ``look`` vector of a Scenario (lookahead_design's numbers)."""
+    from .terminal_attractor import ATTRACTOR_CODES
+    v_cap = min(sc.v_bound, sc.v_max) if sc.v_max > 0.0 else sc.v_bound
+    w_cap = min(sc.omega_bound, sc.omega_max) if sc.omega_max > 0.0 else sc.omega_bound
+    return [sc.lookahead_horizon, sc.lookahead_dt, sc.safety_margin, v_cap, w_cap,
+            sc.path.u_r[0], sc.path.u_r[1], sc.path.sine_amplitude, sc.path.sine_period,
+            sc.gain[0], sc.gain[1], sc.singular_threshold,
+            float(ATTRACTOR_CODES[sc.attractor]), sc.attractor_robustness, sc.attractor_band,
+            float(path_code), float(sc.p), float(sc.q)]
+
+
+@jitable
+def candidate_point(c, p3, tg3, D, d):
+    """Candidate c of the module docstring: a ring point about p3, or TG's point tg3."""
+    if c == RINGS * ANGLES:
+        return tg3
+    r = (c // ANGLES + 1) * (D + d)
+    a = (c % ANGLES) * (2.0 * math.pi / ANGLES)
+    return (p3[0] + r * math.cos(a), p3[1] + r * math.sin(a))
+
+
+@jitable
+def reaching_time(z_max, T_r, p, q, v_cap):
+    """T_c: T_r, or longer so that the attractor's first rate |z0| / ((1 - p/q) T_c) (eq. 17
+    with alpha of eq. A5) is at most half of ``v_cap``."""
+    s = 1.0 - p / q
+    need = z_max / (s * 0.5 * v_cap)
+    return need if need > T_r else T_r
+
+
+@jitable
+def _start_phase(roll, m, a, b, l_desired, T, end, p, q, D):
+    """Robot m's l-l phase in the rollout: leaders a, b, l_desired, reaching time T, ending
+    at ``end`` (from the rollout's start); distances from the poses in ``roll``."""
+    l0 = ll_distances(roll[m], (roll[a], roll[b]), D)
+    z0a, z0b = l_desired[0] - l0[0], l_desired[1] - l0[1]
+    roll[m][R_Z0A] = z0a
+    roll[m][R_Z0B] = z0b
+    roll[m][R_AA] = attractor_gain(z0a, T, p, q)
+    roll[m][R_AB] = attractor_gain(z0b, T, p, q)
+    roll[m][R_LDA] = l_desired[0]
+    roll[m][R_LDB] = l_desired[1]
+    roll[m][R_TEND] = end
+    roll[m][R_LA] = a
+    roll[m][R_LB] = b
+
+
+@jitable
+def rollout(lo, j, a, b, target, T_c, t, poses, prio, by_prio, mode, leaders, phase_f,
+            clearance, ref, D, d, R_bar, T_r, target_margin, look, roll):
+    """Roll the group forward with robot ``lo`` (place j of the priority order) in l-l to
+    ``target`` (leaders a, b) for T_c, then under Fig. 1 with the paper's automatic P_x
+    (module docstring); the other robots in l-l go on with their phase (``phase_f``).
+    Returns (kept, how long it stayed clear [s], its |z_e| at the end or where it failed)."""
+    R = len(poses)
+    h = look[LF_DT]
+    p, q = int(look[LF_P]), int(look[LF_Q])
+    gain = (look[LF_GAIN0], look[LF_GAIN1])
+    u_r = (look[LF_U_R0], look[LF_U_R1])
+    v_cap, w_cap = look[LF_V_CAP], look[LF_W_CAP]
+    contact = 2.0 * D + look[LF_MARGIN]
+    # Theorem 1 with room for what the rollout does not model (its coarser step, the
+    # safety layer): the clearance D + d
+    reach = R_bar - (D + d)
+    for m in range(R):
+        roll[m][R_X] = poses[m][0]
+        roll[m][R_Y] = poses[m][1]
+        roll[m][R_TH] = poses[m][2]
+        roll[m][R_V] = 0.0
+        roll[m][R_TEND] = -1.0
+    for m in range(R):
+        rest = phase_f[m][S_T0] + phase_f[m][S_TR] - t
+        if m != lo and m != ref and mode[m] == LL and rest > h:
+            _start_phase(roll, m, leaders[m][0], leaders[m][1],
+                         (phase_f[m][S_LD0], phase_f[m][S_LD1]), rest, rest, p, q, D)
+    l_desired = (norm2(target[0] - poses[a][0], target[1] - poses[a][1]),
+                 norm2(target[0] - poses[b][0], target[1] - poses[b][1]))
+    _start_phase(roll, lo, a, b, l_desired, T_c, T_c, p, q, D)
+    steps = int((T_c + look[LF_HORIZON]) / h + 0.5)
+    for k in range(steps):
+        tau = k * h
+        ur = path_command(int(look[LF_PATH]), u_r, look[LF_AMP], look[LF_PERIOD], t + tau)
+        rp = (roll[ref][R_X], roll[ref][R_Y], roll[ref][R_TH])
+        for m in range(R):
+            own = (roll[m][R_X], roll[m][R_Y], roll[m][R_TH])
+            if m == ref:
+                cv, cw = ur[0], ur[1]
+            elif roll[m][R_TEND] > tau:
+                la, lb = int(roll[m][R_LA]), int(roll[m][R_LB])
+                res = ll_control(own, (roll[la], roll[lb]), (roll[la][R_V], roll[lb][R_V]),
+                                 (roll[m][R_LDA], roll[m][R_LDB]),
+                                 (roll[m][R_Z0A], roll[m][R_Z0B]),
+                                 (roll[m][R_AA], roll[m][R_AB]), p, q, D, look[LF_SINGULAR],
+                                 math.inf, math.inf, int(look[LF_ATTRACTOR]),
+                                 look[LF_ROBUST], look[LF_BAND])
+                cv, cw = res.v, res.omega
+                if m == lo and k * h < T_c and (res.singular or abs(cv) > v_cap or
+                                                abs(cw) > w_cap):
+                    return False, tau, math.inf
+            else:
+                cv, cw = vr_tracking_control(own, rp, ur[0], clearance[m][0],
+                                             clearance[m][1], gain)
+            roll[m][R_CV] = max(-v_cap, min(v_cap, cv))
+            roll[m][R_CW] = max(-w_cap, min(w_cap, cw))
+        for m in range(R):
+            nxt = rk4_step((roll[m][R_X], roll[m][R_Y], roll[m][R_TH]),
+                           (roll[m][R_CV], roll[m][R_CW]), h)
+            roll[m][R_X] = nxt[0]
+            roll[m][R_Y] = nxt[1]
+            roll[m][R_TH] = nxt[2]
+            roll[m][R_V] = roll[m][R_CV]
+        for m in range(R):
+            if m != lo and norm2(roll[lo][R_X] - roll[m][R_X],
+                                 roll[lo][R_Y] - roll[m][R_Y]) <= contact:
+                return False, tau, math.inf
+        if norm2(roll[lo][R_X] - roll[ref][R_X], roll[lo][R_Y] - roll[ref][R_Y]) > reach:
+            return False, tau, math.inf
+        # Fig. 1 for the yielding robot, once its phase is over: the paper's automatic P_x
+        if roll[lo][R_TEND] <= tau + h and colliding_with_higher(j, roll, by_prio, D, d):
+            a2, b2, _ = leaders_for(j, roll, prio, by_prio, D, d, R_bar)
+            if a2 >= 0:
+                found, _, _, ld2, _, _, _, _ = assign_target(
+                    lo, a2, b2, roll, clearance, ref, D, d, R_bar, AUTO, (0.0, 0.0),
+                    target_margin)
+                if found:
+                    _start_phase(roll, lo, a2, b2, ld2, T_r, tau + h + T_r, p, q, D)
+    ex, ey = formation_error((roll[lo][R_X], roll[lo][R_Y], roll[lo][R_TH]),
+                             (roll[ref][R_X], roll[ref][R_Y], roll[ref][R_TH]),
+                             clearance[lo][0], clearance[lo][1])
+    err = norm2(ex, ey)
+    return roll[lo][R_TEND] <= steps * h and err < TOL_CONVERGED, steps * h, err
+
+
+@jitable
+def lookahead_design(lo, j, a, b, t, poses, prio, by_prio, mode, leaders, phase_f,
+                     clearance, ref, D, d, R_bar, T_r, target_margin, look, roll):
+    """The design of the module docstring for robot ``lo`` yielding to leaders a, b:
+    (found, kept, P_x, l_desired, T_c); found False when no candidate is admissible,
+    kept False for the fallback."""
+    rp = poses[ref]
+    me = poses[lo]
+    p3 = point_ahead(me, D)
+    tg = follower_pose_for(rp, rp[2], clearance[lo][0], clearance[lo][1])
+    tg3 = point_ahead(tg, D)
+    p, q = int(look[LF_P]), int(look[LF_Q])
+    need = 2.0 * (D + d) + D
+    l0 = ll_distances(me, (poses[a], poses[b]), D)
+    last_cost, last_c = -math.inf, -1
+    best_c, best_clear, best_err, best_T = -1, -math.inf, math.inf, T_r
+    best = (0.0, 0.0)
+    tried = 0
+    while tried < MAX_ROLLOUTS:
+        # the next admissible candidate by (distance to TG's point, index)
+        nc, ncost = -1, math.inf
+        for c in range(CANDIDATES):
+            px, py = candidate_point(c, p3, tg3, D, d)
+            cost = norm2(px - tg3[0], py - tg3[1])
+            if cost < last_cost or (cost == last_cost and c <= last_c) or cost >= ncost:
+                continue
+            if _admissible(px, py, rp, poses[a], poses[b], p3, R_bar, need, target_margin,
+                           MIN_SINE):
+                nc, ncost = c, cost
+        if nc < 0:
+            break
+        last_cost, last_c = ncost, nc
+        target = candidate_point(nc, p3, tg3, D, d)
+        la = norm2(target[0] - poses[a][0], target[1] - poses[a][1])
+        lb = norm2(target[0] - poses[b][0], target[1] - poses[b][1])
+        T_c = reaching_time(max(abs(la - l0[0]), abs(lb - l0[1])), T_r, p, q,
+                            look[LF_V_CAP])
+        tried += 1
+        kept, clear, err = rollout(lo, j, a, b, target, T_c, t, poses, prio, by_prio, mode,
+                                   leaders, phase_f, clearance, ref, D, d, R_bar, T_r,
+                                   target_margin, look, roll)
+        if kept:
+            return True, True, target, (la, lb), T_c
+        # the fallback: clear longest, then nearest its formation target at the end
+        if clear > best_clear or (clear == best_clear and err < best_err):
+            best_c, best_clear, best_err, best_T, best = nc, clear, err, T_c, target
+    if best_c < 0:
+        return False, False, (0.0, 0.0), (0.0, 0.0), T_r
+    return True, False, best, (norm2(best[0] - poses[a][0], best[1] - poses[a][1]),
+                               norm2(best[0] - poses[b][0], best[1] - poses[b][1])), best_T

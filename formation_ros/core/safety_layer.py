@@ -1,0 +1,78 @@
+"""The last safety layer of the designed strategy: a speed barrier on each follower's command
+(safety filter 'speed_barrier'; jitable, run by the follower itself on what it hears).
+
+A body is the circle of radius D about the robot's position, which moves only with v: a
+unicycle turning in place cannot touch anyone. So the layer leaves omega alone and bounds v
+by one barrier per robot j it hears, with h_ij = rho_ij - 2 D - margin and
+n_ij = (p_i - p_j) / rho_ij:
+
+    dh/dt = v_i (e_i . n_ij) - v_j (e_j . n_ij) >= -gamma h_ij
+
+(a discrete-time-safe rate when gamma dt << 1). Responsibility is shared as in the
+Robotarium's decentralized barrier certificates: of two followers, each takes half,
+v_i (e_i . n_ij) >= -gamma h_ij / 2 (which v_i = 0 always meets while h >= 0); the reference
+never yields, so against it the follower takes all, with the reference's heard velocity.
+Theorem 1 gets a barrier of the same form: h_r = R_bar - margin - rho_ir, with
+d rho_ir/dt = v_i (e_i . n_ir) - v_r (e_r . n_ir) <= gamma h_r (the follower's alone).
+Each barrier is a half-line of v, so the closest admissible v to the nominal one is a clip
+to an interval: an exact QP of one variable, no solver. If the interval is empty (the
+reference closes in while another robot blocks the way), v is the interval's midpoint,
+which splits the violation; the layer says it acted either way.
+"""
+
+import math
+
+from .jit import jitable, norm2
+
+# a bearing this close to perpendicular gives no bound on v (the robot cannot change rho)
+PERPENDICULAR = 1e-9
+
+
+@jitable
+def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma):
+    """(v, omega, the robot whose barrier bound v, or -1 when v passes unchanged) for
+    follower n at pose ``own``, from the robots it holds (``held[m]`` = x, y, theta, v
+    heard at ``held_t[m]``, fresh within ``timeout``); ``R_bar`` > 0 adds the range
+    barrier."""
+    c, s = math.cos(own[2]), math.sin(own[2])
+    lo, hi = -math.inf, math.inf
+    lo_by, hi_by = -1, -1
+    for m in range(len(held)):
+        if m == n or not now - held_t[m] <= timeout + 1e-12:
+            continue
+        dx, dy = own[0] - held[m][0], own[1] - held[m][1]
+        rho = norm2(dx, dy)
+        if rho == 0.0:
+            continue
+        nx, ny = dx / rho, dy / rho
+        h = rho - 2.0 * D - margin
+        if m == ref:
+            th = held[m][2]
+            b = -gamma * h + held[m][3] * (math.cos(th) * nx + math.sin(th) * ny)
+        else:
+            b = -0.5 * gamma * h
+        a = c * nx + s * ny
+        if a > PERPENDICULAR:
+            if b / a > lo:
+                lo, lo_by = b / a, m
+        elif a < -PERPENDICULAR:
+            if b / a < hi:
+                hi, hi_by = b / a, m
+        if m == ref and R_bar > 0.0:
+            # the range barrier: h = R_bar - margin - rho, d rho/dt <= gamma h
+            hr = R_bar - margin - rho
+            br = gamma * hr + held[m][3] * (math.cos(held[m][2]) * nx +
+                                             math.sin(held[m][2]) * ny)
+            if a > PERPENDICULAR:
+                if br / a < hi:
+                    hi, hi_by = br / a, m
+            elif a < -PERPENDICULAR:
+                if br / a > lo:
+                    lo, lo_by = br / a, m
+    if lo <= v <= hi:
+        return v, w, -1
+    if lo > hi:
+        return 0.5 * (lo + hi), w, lo_by
+    if v < lo:
+        return lo, w, lo_by
+    return hi, w, hi_by
