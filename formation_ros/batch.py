@@ -18,9 +18,9 @@ import random
 
 import yaml
 
+from .core.metrics import formation_tolerances
 from .core.scenario import ScenarioError, read_parameter_file, scenario_from_parameters
 
-FORMATION_TOLERANCE = 0.05
 CONFIDENCE = 0.95
 
 
@@ -73,12 +73,19 @@ def sample_row(i, names, start, res):
     """The row of samples.csv of sample i (its start and its engine result)."""
     m = res['metrics']
     fe = max(m['final_formation_error'].values())
+    filtered = [e for e in res['event_dicts'] if e['kind'] == 'filtered']
     return {'sample': i, 'switches': m['switches'], 'unresolved': m['unresolved'],
             'min_distance': m['min_distance']['value'], 'closest_pair': m['min_distance']['pair'],
             'contact': m['physical_contact'],
             'max_range': max(m['max_distance_from_reference'].values()),
             'within_range': m['within_range'], 'final_formation_error': fe,
-            'converged': fe < FORMATION_TOLERANCE,
+            'converged': m['converged'], 'time_to_converge': m['time_to_converge'],
+            'filtered_steps': m['filtered_steps'], 'interventions': len(filtered),
+            'control_effort': m['control_effort'], 'peak_speed': m['peak_speed'],
+            'range_guards': sum(e['kind'] == 'range_guard' for e in res['event_dicts']),
+            'stalls': sum(e['kind'] == 'stalled' for e in res['event_dicts']),
+            'fallbacks': sum(e['kind'] == 'switch_to_ll' and e['design'].endswith('fallback')
+                             for e in res['event_dicts']),
             'starts': {n: list(start[k]) for k, n in enumerate(names) if k > 0}}
 
 
@@ -190,9 +197,25 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
         'converged': sum(r['converged'] for r in rows) / n,
         'mean_switches': sum(r['switches'] for r in rows) / n,
         'min_distance_min': min(r['min_distance'] for r in rows),
-        'formation_tolerance': FORMATION_TOLERANCE,
+        'formation_tolerance': max(formation_tolerances(sc)[1:]),
+        'strategy': sc.strategy, 'safety_filter': sc.safety_filter,
+        'odom_noise': list(sc.odom_noise), 'command_delay': sc.command_delay,
     }
+    settle = sorted(r['time_to_converge'] for r in rows if r['time_to_converge'] is not None)
+    summary['time_to_converge_median'] = quantile(settle, 0.5)
+    summary['time_to_converge_p95'] = quantile(settle, 0.95)
+    summary['min_distance_p01'] = quantile(sorted(r['min_distance'] for r in rows), 0.01)
+    for key in ('filtered_steps', 'interventions', 'control_effort', 'peak_speed',
+                'fallbacks', 'stalls', 'range_guards', 'unresolved'):
+        summary[f'mean_{key}'] = sum(r[key] for r in rows) / n
     return rows, summary
+
+
+def quantile(ordered, q):
+    """The q-quantile of sorted values (the nearest rank), None of none."""
+    if not ordered:
+        return None
+    return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
 
 
 def write_batch(rows, summary, out):
@@ -235,8 +258,16 @@ def format_summary(s):
         f"  free of physical contact: {100 * s['free_of_contact']:.2f}% ({s['contacts']} "
         f"contacts; rate below {s['contact_rate_upper_95']:.2e} with 95% confidence)",
         f"  inside R_bar (Theorem 1): {100 * s['inside_R_bar']:.1f}%",
-        f"  converged (|z_e| < {s['formation_tolerance']:g} m at the end): "
+        f"  converged (|z_e| < {s['formation_tolerance']:.3g} m at the end): "
         f"{100 * s['converged']:.1f}%",
         f"  switches per run: {s['mean_switches']:.2f}; closest approach over all runs: "
         f"{s['min_distance_min']:.3f}",
+        f"  in formation from (median, 95%): {_seconds(s['time_to_converge_median'])}, "
+        f"{_seconds(s['time_to_converge_p95'])}; safety filter acting "
+        f"{s['mean_filtered_steps'] * s['dt']:.3g} s a run in {s['mean_interventions']:.2f} "
+        f"episodes; control effort {s['mean_control_effort']:.4g} m^2/s",
     ])
+
+
+def _seconds(t):
+    return 'none' if t is None else f'{t:.2f} s'

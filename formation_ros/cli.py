@@ -116,6 +116,19 @@ def cmd_bag_info(args):
     return 0
 
 
+def cmd_study(args):
+    from .study import run_study
+    path = resolve_config(args.study)
+    t0 = time.perf_counter()
+    out = args.out or os.path.join('runs', 'study-' + os.path.splitext(
+        os.path.basename(path))[0])
+    os.makedirs(out, exist_ok=True)
+    summaries = run_study(path, out, args.jobs, args.scheduler)
+    print(f'{len(summaries)} batches in {time.perf_counter() - t0:.0f} s; the table in '
+          f'{out}/study.md, the figures and every batch in {out}')
+    return 0
+
+
 def cmd_batch(args):
     from .batch import format_summary, run_batch, write_batch
     path = resolve_config(args.config)
@@ -243,6 +256,14 @@ def build_parser():
                     'per worker thread, at most 100)')
     bt.add_argument('--out', help='output folder (default runs/batch-<scenario>-<seed>)')
     bt.set_defaults(func=cmd_batch)
+
+    sd = sub.add_parser('study', help='batches over scenarios, strategies and conditions '
+                        '(docs/safety.md)')
+    sd.add_argument('study', help="study file, or a name from config/ ('safety_study')")
+    sd.add_argument('--jobs', type=int, help='threads of the local cluster')
+    sd.add_argument('--scheduler', metavar='ADDRESS', help='a Dask scheduler to run on')
+    sd.add_argument('--out', help='output folder (default runs/study-<name>)')
+    sd.set_defaults(func=cmd_study)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')
     ms.add_argument('followers', type=int)
     ms.add_argument('output')

@@ -21,7 +21,7 @@ from .events import EV_FLOATS, EV_INTS
 from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import INLINED, JITABLE
 from .lookahead import ROLL_FLOATS, lookahead_numbers
-from .metrics import COUNTS, summarize
+from .metrics import COUNTS, F_UNSETTLED, FINAL_FLOATS, formation_tolerances, summarize
 from .robot_model import MODELS, heading_trig
 from .switching import (STRATEGY_CODES, SW_FLOATS, SW_INTS, VR, clearances, decode_events,
                         design_code)
@@ -162,6 +162,8 @@ def new_state(R, starts, event_rows, traj_rows, seeds, delay_steps):
     f, i8 = np.float64, np.int64
     ctl = np.zeros((S, R, CTL_FLOATS))
     ctl[:, :, 0] = math.nan
+    final = np.zeros((S, R, FINAL_FLOATS))
+    final[:, :, F_UNSETTLED] = -1.0             # never out of formation (yet)
     min_pair = np.zeros((S, R * (R - 1) // 2, 2))
     min_pair[:, :, 0] = math.inf
     pose = np.array(starts, dtype=f).reshape(S, R, 3)
@@ -176,7 +178,7 @@ def new_state(R, starts, event_rows, traj_rows, seeds, delay_steps):
         phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
-        counts=np.zeros((S, len(COUNTS)), i8), final=np.zeros((S, R)),
+        counts=np.zeros((S, len(COUNTS)), i8), final=final,
         ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
         ev_n=np.zeros((S, 2), i8), traj_t=np.zeros((S, traj_rows)),
         traj=np.zeros((S, traj_rows, R, 3)), traj_mode=np.zeros((S, traj_rows, R), i8))
@@ -242,13 +244,15 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
     if most > event_rows:       # more events than rows (rare): run again with room for all
         state = new_state(R, starts, most, traj_rows, seeds, sc.delay_steps)
         advance(run, prm, state, sc.steps, False)
+    tolerances = formation_tolerances(sc)
     out = []
     for s in range(len(starts)):
         events = decode_events(names, state['ev_i'][s], state['ev_f'][s],
                                int(state['ev_n'][s, 0]))
         dicts = [e.as_dict() for e in events]
         metrics = summarize(names, sc.D, sc.R_bar, dicts, state['min_pair'][s],
-                            state['max_range'][s], state['final'][s], state['counts'][s])
+                            state['max_range'][s], state['final'][s], state['counts'][s],
+                            tolerances, sc.dt)
         n = int(state['ev_n'][s, 1])
         traj = {'t': state['traj_t'][s, :n].tolist(),
                 'robots': {nm: state['traj'][s, :n, i].tolist() for i, nm in enumerate(names)},

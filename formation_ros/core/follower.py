@@ -90,10 +90,11 @@ def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety
     """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
     robot it holds (``held_t``, ``held``: hold_put): (v, omega, by). ``NO_FILTER`` passes the
     command on; a filter that changes it names the robot that made it (by >= 0: a 'filtered'
-    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar)."""
+    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar, lag: the
+    step plus the command delay)."""
     if kind == SPEED_BARRIER:
         return speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, safety[2],
-                             safety[0], safety[1])
+                             safety[0], safety[1], safety[3])
     return v, w, -1
 
 
@@ -198,7 +199,8 @@ class FollowerController:
         self.names = [r.name for r in sc.robots]
         self.index = self.names.index(name)
         self.attractor = attractor_of(sc)
-        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar)
+        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar,
+                       self.dt + sc.delay_steps * sc.dt)
         self.nobody = InputHold(0.0, self.names)
 
     def command(self, own_pose, reference, assignment=None, leaders=None, hold=None, now=0.0):

@@ -37,7 +37,7 @@ from .kinematics import rk4_step
 from .ll_phase import LL, S_LD0, S_LD1, S_T0, S_TR
 from .ll_control import ll_control, ll_distances, point_ahead
 from .reference import path_command
-from .terminal_attractor import attractor_gain
+from .terminal_attractor import ATTRACTOR_CODES, attractor_gain
 from .virtual_robot import follower_pose_for, formation_error, vr_tracking_control
 from .yielding import AUTO, assign_target, colliding_with_higher, leaders_for
 
@@ -64,7 +64,6 @@ LOOK_SIZE = 18
 
 def lookahead_numbers(sc, path_code):
     """The ``look`` vector of a Scenario (lookahead_design's numbers)."""
-    from .terminal_attractor import ATTRACTOR_CODES
     v_cap = min(sc.v_bound, sc.v_max) if sc.v_max > 0.0 else sc.v_bound
     w_cap = min(sc.omega_bound, sc.omega_max) if sc.omega_max > 0.0 else sc.omega_bound
     return [sc.lookahead_horizon, sc.lookahead_dt, sc.safety_margin, v_cap, w_cap,
@@ -175,8 +174,9 @@ def rollout(lo, j, a, b, target, T_c, t, poses, prio, by_prio, mode, leaders, ph
             roll[m][R_TH] = nxt[2]
             roll[m][R_V] = roll[m][R_CV]
         for m in range(R):
-            if m != lo and norm2(roll[lo][R_X] - roll[m][R_X],
-                                 roll[lo][R_Y] - roll[m][R_Y]) <= contact:
+            # (a lower-priority robot in the way yields to this one: assumption iv)
+            if prio[m] < prio[lo] and norm2(roll[lo][R_X] - roll[m][R_X],
+                                            roll[lo][R_Y] - roll[m][R_Y]) <= contact:
                 return False, tau, math.inf
         if norm2(roll[lo][R_X] - roll[ref][R_X], roll[lo][R_Y] - roll[ref][R_Y]) > reach:
             return False, tau, math.inf

@@ -16,6 +16,40 @@ from .virtual_robot import formation_error
 COUNTS = ('rejected_commands', 'singular_steps', 'no_link_steps', 'saturated_steps',
           'limited_steps', 'filtered_steps')
 N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED, N_FILTERED = range(6)
+# per robot, at the end (``final`` rows): |z_e|, the control effort (the integral of
+# v^2 + omega^2 of the applied command), the last time |z_e| was at or above its
+# tolerance, the peak |v|
+F_ERROR, F_EFFORT, F_UNSETTLED, F_PEAK = range(4)
+FINAL_FLOATS = 4
+# |z_e| below which a follower counts as converged, without odometry noise [m]
+FORMATION_TOLERANCE = 0.05
+
+
+@jitable(inline=True)
+def formation_tolerance(r, l, sigma_xy, sigma_theta):
+    """A follower has converged when |z_e| < FORMATION_TOLERANCE plus three standard
+    deviations of what odometry noise leaves in z_e: the VR point, |(r, l)| from the robot,
+    inherits sigma_xy + sigma_theta |(r, l)| (0 without noise)."""
+    return FORMATION_TOLERANCE + 3.0 * (sigma_xy + sigma_theta * norm2(r, l))
+
+
+@jitable(inline=True)
+def settle_update(t, poses, ref, clearance, sigma_xy, sigma_theta, final):
+    """Note the instants at which a follower is not (yet) in formation."""
+    for n in range(len(poses)):
+        if n != ref:
+            ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
+            if norm2(ex, ey) >= formation_tolerance(clearance[n][0], clearance[n][1],
+                                                    sigma_xy, sigma_theta):
+                final[n][F_UNSETTLED] = t
+
+
+@jitable(inline=True)
+def effort_update(n, u, dt, final):
+    """Fold robot n's applied command u = (v, omega) over a step into its effort and peak."""
+    final[n][F_EFFORT] += (u[0] * u[0] + u[1] * u[1]) * dt
+    if abs(u[0]) > final[n][F_PEAK]:
+        final[n][F_PEAK] = abs(u[0])
 
 
 @jitable(inline=True)
@@ -40,11 +74,17 @@ def metrics_update(t, poses, ref, min_pair, max_range):
 
 @jitable
 def final_formation_errors(poses, ref, clearance, out):
-    """|z_e| (eq. 8) of every follower at the last instant, into ``out``."""
+    """|z_e| (eq. 8) of every follower at the last instant, into ``out[n][F_ERROR]``."""
     for n in range(len(poses)):
         if n != ref:
             ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
-            out[n] = norm2(ex, ey)
+            out[n][F_ERROR] = norm2(ex, ey)
+
+
+def formation_tolerances(sc):
+    """formation_tolerance of each robot of a Scenario, by index (the reference's unused)."""
+    return [formation_tolerance(*(rb.clearance or (0.0, 0.0)), *sc.odom_noise)
+            for rb in sc.robots]
 
 
 def new_accumulators(R):
@@ -53,10 +93,14 @@ def new_accumulators(R):
             [[0.0, 0.0] for _ in range(R)])
 
 
-def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None):
+def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None,
+              tolerances=None, dt=0.0):
     """The metrics block of the JSON contract (README), with the verdicts a reader checks
-    first; ``events`` as dicts, ``final`` the |z_e| per robot index, ``counts`` the step
-    counters of COUNTS (a run has them, a bag does not)."""
+    first; ``events`` as dicts, ``final`` the rows (FINAL_FLOATS) per robot index,
+    ``counts`` the step counters of COUNTS (a run has them, a bag does not; a run's final
+    rows also hold effort and peak speed); ``tolerances`` per robot index: whether it
+    converged and when (the first instant, on the step ``dt``, from which every follower
+    stays within its tolerance)."""
     keys = [f'{a}-{b}' for a, b in robot_pairs(names)]
     worst = min(range(len(keys)), key=lambda p: min_pair[p][0])
     followers = range(1, len(names))
@@ -66,13 +110,20 @@ def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None):
                          't': float(min_pair[worst][1])},
         'min_distance_by_pair': {k: float(min_pair[p][0]) for p, k in enumerate(keys)},
         'max_distance_from_reference': {names[i]: float(max_range[i][0]) for i in followers},
-        'final_formation_error': {names[i]: float(final[i]) for i in followers},
+        'final_formation_error': {names[i]: float(final[i][F_ERROR]) for i in followers},
         'switches': sum(e['kind'] == SWITCH_TO_LL for e in events),
         'unresolved': sum(e['kind'] == UNRESOLVED for e in events),
         'll_target_error_max': max(ll_errors) if ll_errors else None,
         'physical_contact': bool(min_pair[worst][0] <= 2.0 * D),
         'within_range': all(max_range[i][0] <= R_bar for i in followers),
     }
+    if tolerances is not None:
+        ok = all(final[i][F_ERROR] < tolerances[i] for i in followers)
+        last = max(final[i][F_UNSETTLED] for i in followers)
+        out['converged'] = ok
+        out['time_to_converge'] = (float(last + dt) if last >= 0.0 else 0.0) if ok else None
     if counts is not None:
         out.update({k: int(counts[i]) for i, k in enumerate(COUNTS)})
+        out['control_effort'] = float(sum(final[i][F_EFFORT] for i in followers))
+        out['peak_speed'] = float(max(final[i][F_PEAK] for i in followers))
     return out

@@ -28,13 +28,46 @@ from .jit import jitable, norm2
 PERPENDICULAR = 1e-9
 
 
+@jitable(inline=True)
+def _bound(a, b, m, lo, hi, lo_by, hi_by):
+    """The half-line a v >= b (robot m's barrier) cut into the interval [lo, hi]."""
+    if a > PERPENDICULAR:
+        if b / a > lo:
+            return b / a, hi, m, hi_by
+    elif a < -PERPENDICULAR:
+        if b / a < hi:
+            return lo, b / a, lo_by, m
+    return lo, hi, lo_by, hi_by
+
+
+@jitable(inline=True)
+def _bearings(theta, w, lag, nx, ny):
+    """The least and greatest e . n over the headings the robot may have while a command
+    acts: theta to theta + omega lag (the step and the command delay)."""
+    a1 = math.cos(theta) * nx + math.sin(theta) * ny
+    a2 = math.cos(theta + w * lag) * nx + math.sin(theta + w * lag) * ny
+    lo, hi = min(a1, a2), max(a1, a2)
+    sweep = abs(w * lag)
+    if sweep > 0.0:
+        # the bearing of n (e . n = 1) or its opposite (-1) inside the swept arc
+        start = min(theta, theta + w * lag)
+        rel = (math.atan2(ny, nx) - start) % (2.0 * math.pi)
+        if rel <= sweep:
+            hi = 1.0
+        if (rel + math.pi) % (2.0 * math.pi) <= sweep:
+            lo = -1.0
+    return lo, hi
+
+
 @jitable
-def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma):
+def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma,
+                  lag):
     """(v, omega, the robot whose barrier bound v, or -1 when v passes unchanged) for
     follower n at pose ``own``, from the robots it holds (``held[m]`` = x, y, theta, v
     heard at ``held_t[m]``, fresh within ``timeout``); ``R_bar`` > 0 adds the range
-    barrier."""
-    c, s = math.cos(own[2]), math.sin(own[2])
+    barrier. Each barrier holds for every heading the robot may have while the command
+    acts (``lag``: the step and the command delay, turning at omega): a barrier linear in
+    e . n holds over an interval of it when it holds at its two ends."""
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(held)):
@@ -51,24 +84,15 @@ def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margi
             b = -gamma * h + held[m][3] * (math.cos(th) * nx + math.sin(th) * ny)
         else:
             b = -0.5 * gamma * h
-        a = c * nx + s * ny
-        if a > PERPENDICULAR:
-            if b / a > lo:
-                lo, lo_by = b / a, m
-        elif a < -PERPENDICULAR:
-            if b / a < hi:
-                hi, hi_by = b / a, m
+        a_lo, a_hi = _bearings(own[2], w, lag, nx, ny)
+        lo, hi, lo_by, hi_by = _bound(a_lo, b, m, lo, hi, lo_by, hi_by)
+        lo, hi, lo_by, hi_by = _bound(a_hi, b, m, lo, hi, lo_by, hi_by)
         if m == ref and R_bar > 0.0:
             # the range barrier: h = R_bar - margin - rho, d rho/dt <= gamma h
-            hr = R_bar - margin - rho
-            br = gamma * hr + held[m][3] * (math.cos(held[m][2]) * nx +
-                                             math.sin(held[m][2]) * ny)
-            if a > PERPENDICULAR:
-                if br / a < hi:
-                    hi, hi_by = br / a, m
-            elif a < -PERPENDICULAR:
-                if br / a > lo:
-                    lo, lo_by = br / a, m
+            br = gamma * (R_bar - margin - rho) + held[m][3] * (
+                math.cos(held[m][2]) * nx + math.sin(held[m][2]) * ny)
+            lo, hi, lo_by, hi_by = _bound(-a_lo, -br, m, lo, hi, lo_by, hi_by)
+            lo, hi, lo_by, hi_by = _bound(-a_hi, -br, m, lo, hi, lo_by, hi_by)
     if lo <= v <= hi:
         return v, w, -1
     if lo > hi:

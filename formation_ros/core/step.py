@@ -12,7 +12,8 @@ Arrays of one sample (R robots, index 0 the reference): ``pose``/``obs`` (R, 3),
 and ``cmd`` (R, 2), the switching state (``mode``, ``leaders``, the l-l phase ``phase_f``
 and ``phase_i``, ``unresolved``: switching.py), the controller state ``ctl`` (R,
 CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t`` (R, R) and
-``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final`` (R,),
+``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),), ``final``
+(R, FINAL_FLOATS),
 the events (``ev_i``, ``ev_f`` and the counts ``ev_n`` (2,): events, trajectory rows), the
 trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R).
 """
@@ -24,7 +25,7 @@ from .jit import jitable
 from .kinematics import wire_heading
 from .lookahead import LOOK_SIZE
 from .metrics import (N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
-                      final_formation_errors, metrics_update)
+                      effort_update, final_formation_errors, metrics_update, settle_update)
 from .reference import reference_command
 from .robot_model import model_step
 from .switching import LL, S_LD0, S_LD1, S_T0, S_TR, switching_update
@@ -77,7 +78,8 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
     timeout = param_f[P_INPUT_TIMEOUT]
     p, q, steps, every = param_i[I_P], param_i[I_Q], param_i[I_STEPS], param_i[I_RECORD_EVERY]
     attractor = (param_i[I_ATTRACTOR], param_f[P_ROBUST], param_f[P_BAND])
-    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar)
+    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar,
+              dt * (1 + len(queue[0])))
     sigma_xy, sigma_th = param_f[P_NOISE_XY], param_f[P_NOISE_TH]
     hears_all = param_i[I_FILTER] != NO_FILTER
     bounds = (param_f[P_V_BOUND], param_f[P_OMEGA_BOUND])
@@ -94,6 +96,7 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
                          ev_n)
         # the metrics and the record are of the true poses (the odometry's, without noise)
         metrics_update(t, pose, ref, min_pair, max_range)
+        settle_update(t, pose, ref, clearance, sigma_xy, sigma_th, final)
         if k % every == 0 or k == steps:
             row = ev_n[1]
             if row < len(traj_t):
@@ -168,6 +171,8 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
             pose[n][2] = nxt[2]
             applied[n][0] = u[0]
             applied[n][1] = u[1]
+            if n != ref:
+                effort_update(n, u, dt, final)
 
 
 def run_samples(param_f, param_i, order, clearance, seed, pose, trig, applied, obs, cmd, queue,

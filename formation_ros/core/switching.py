@@ -38,7 +38,7 @@ __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED'
 PHASE_END_TOLERANCE = 1e-9
 # the lookahead's progress check (_stalled): every STALL_TIME [s], a robot in VR whose
 # |z_e| is above STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
-STALL_TIME, STALL_ERROR, STALL_RATIO = 2.0, 0.1, 0.9
+STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
 # the switching strategy (scenario parameter ``strategy``)
 PAPER, LOOKAHEAD_STRATEGY = 0, 1
 STRATEGY_CODES = {'paper': PAPER, 'lookahead': LOOKAHEAD_STRATEGY}
@@ -187,7 +187,8 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
             phase_f[n][S_CHECK_E] = 0.0
     for j in range(R):
         lo = by_prio[j]
-        stalled = strategy != PAPER and lo != ref and mode[lo] == VR and _stalled(
+        # (a robot with fewer than two higher-priority robots has no one to yield to)
+        stalled = strategy != PAPER and j >= 2 and mode[lo] == VR and _stalled(
             t, lo, poses, clearance, ref, phase_f)
         if stalled:
             emit(ev_i, ev_f, ev_n, K_STALLED, t, lo, -1)
@@ -268,7 +269,8 @@ def decode_events(names, ev_i, ev_f, count):
                                  l_final=(float(ef[EF_LF0]), float(ef[EF_LF1])),
                                  l_error=float(ef[EF_LERR]), **phase))
         elif kind in (UNRESOLVED, RANGE_GUARD):
-            out.append(Event(kind, float(ef[EF_T]), robot, other=names[other]))
+            out.append(Event(kind, float(ef[EF_T]), robot,
+                             other=names[other] if other >= 0 else ''))
         elif kind == STALLED:
             out.append(Event(kind, float(ef[EF_T]), robot))
         elif kind == 'input_lost':

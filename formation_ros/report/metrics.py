@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from ..core.metrics import (final_formation_errors, metrics_update, new_accumulators,
-                            summarize)
+from ..core.metrics import (final_formation_errors, formation_tolerance, metrics_update,
+                            new_accumulators, settle_update, summarize)
 
 
 def as_arrays(trajectory):
@@ -32,10 +32,17 @@ def compute_metrics(params, trajectory, events):
     for k, t in enumerate(trajectory['t']):
         metrics_update(t, [p[k] for p in poses], 0, min_pair, max_range)
     clearance = [(0.0, 0.0)] + [params[f'{n}.clearance'] for n in names[1:]]
-    final = [0.0] * len(names)
+    noise = params.get('odom_noise', (0.0, 0.0))
+    final = [[0.0, 0.0, -1.0, 0.0] for _ in names]
+    for k, t in enumerate(trajectory['t']):
+        settle_update(t, [p[k] for p in poses], 0, clearance, noise[0], noise[1], final)
     if trajectory['t']:
         final_formation_errors([p[-1] for p in poses], 0, clearance, final)
-    return summarize(names, params['D'], params['R_bar'], events, min_pair, max_range, final)
+    tolerances = [formation_tolerance(r, l, noise[0], noise[1]) for r, l in clearance]
+    times = trajectory['t']
+    step = times[1] - times[0] if len(times) > 1 else 0.0
+    return summarize(names, params['D'], params['R_bar'], events, min_pair, max_range, final,
+                     tolerances=tolerances, dt=step)
 
 
 def communication_check(run, baseline):
@@ -79,10 +86,15 @@ def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=
         ('l-l targets at T_r', 'INFO' if ll is None else ('PASS' if ll < ll_tolerance else 'FAIL'),
          'no l-l phase ended' if ll is None else
          f'max |l - l^d| at the end of a phase {ll:.2e} (tolerance {ll_tolerance:g})'),
-        ('formation converged', 'PASS' if worst_form[1] < formation_tolerance else 'FAIL',
+        ('formation converged', 'PASS' if metrics.get(
+            'converged', worst_form[1] < formation_tolerance) else 'FAIL',
          'final |z_e|: ' + ', '.join(f'{k} {v:.3g}' for k, v in
                                       metrics['final_formation_error'].items())
-         + f' (tolerance {formation_tolerance:g} m)'),
+         + f' (tolerance {formation_tolerance:g} m' + (
+             ', plus 3 sigma of the odometry noise' if any(params.get(
+                 'odom_noise', (0.0, 0.0))) else '') + ')'
+         + ('' if metrics.get('time_to_converge') is None else
+            f"; in formation from t = {metrics['time_to_converge']:.3f} s")),
     ]
 
 

@@ -1,0 +1,125 @@
+"""A Monte-Carlo study: batches over scenarios x strategies x conditions, one table.
+
+A study file (``config/safety_study.yaml``) names the scenarios with their sample counts, the
+strategies, the conditions (parameter overrides: the exact model, a disturbed one) and one
+seed, so every strategy meets the very same starts (a draw does not depend on the strategy).
+``formation study FILE`` runs each batch (formation batch), keeps each one's folder, and
+writes ``study.json``, ``study.md`` (the table of docs/safety.md) and a figure per scenario
+(the closest approach and the time to converge of each strategy, side by side).
+"""
+
+import json
+import os
+
+import yaml
+
+from .batch import format_summary, run_batch, write_batch
+from .core.scenario import ScenarioError
+from .paths import resolve_config
+
+COLUMNS = (
+    ('contacts', 'contacts', '{:d}'),
+    ('contact_rate_upper_95', 'contact rate < (95%)', '{:.1e}'),
+    ('min_distance_min', 'closest approach [m]', '{:.3f}'),
+    ('inside_R_bar', 'inside R_bar', '{:.2%}'),
+    ('converged', 'converged', '{:.2%}'),
+    ('time_to_converge_median', 'in formation from, median [s]', '{:.2f}'),
+    ('time_to_converge_p95', '95% [s]', '{:.2f}'),
+    ('mean_switches', 'switches', '{:.2f}'),
+    ('mean_filtered_s', 'safety layer acting [s]', '{:.2f}'),
+    ('mean_fallbacks', 'fallback designs', '{:.2f}'),
+    ('mean_control_effort', 'control effort [m^2/s]', '{:.0f}'),
+)
+
+
+def read_study(path):
+    """The study file's settings, checked; raises ScenarioError naming the key."""
+    with open(path, encoding='utf-8') as f:
+        doc = yaml.safe_load(f)
+    st = doc.get('study') if isinstance(doc, dict) else None
+    if not isinstance(st, dict):
+        raise ScenarioError(f'{path}: expected a mapping with a study: entry')
+    for key, kind in (('seed', int), ('scenarios', dict), ('strategies', list),
+                      ('conditions', dict), ('dt', float), ('duration', float)):
+        if not isinstance(st.get(key), kind):
+            raise ScenarioError(f'{path}: study.{key}: expected {kind.__name__}, got '
+                                f'{st.get(key)!r}')
+    for name, n in st['scenarios'].items():
+        if not isinstance(n, int) or n < 1:
+            raise ScenarioError(f'{path}: study.scenarios.{name}: expected a sample count '
+                                f'>= 1, got {n!r}')
+    return st
+
+
+def run_study(path, out, jobs=None, scheduler=None):
+    """Every batch of the study file ``path``; returns the list of summaries."""
+    st = read_study(path)
+    results = []
+    for scenario, samples in st['scenarios'].items():
+        for condition, extra in st['conditions'].items():
+            for strategy in st['strategies']:
+                over = [('dt', st['dt']), ('duration', st['duration']),
+                        ('strategy', strategy)] + list((extra or {}).items())
+                rows, summary = run_batch(resolve_config(scenario),
+                                          samples, st['seed'], overrides=over, jobs=jobs,
+                                          scheduler=scheduler)
+                summary.update(condition=condition, mean_filtered_s=summary[
+                    'mean_filtered_steps'] * summary['dt'])
+                folder = os.path.join(out, f'{scenario}-{condition}-{strategy}')
+                write_batch(rows, summary, folder)
+                print(f'[{condition}, {strategy}] ' + format_summary(summary), flush=True)
+                results.append({'summary': summary, 'folder': folder, 'rows': [
+                    {k: r[k] for k in ('min_distance', 'time_to_converge')} for r in rows]})
+        study_figure([r for r in results if r['summary']['scenario'] == scenario], out)
+    with open(os.path.join(out, 'study.json'), 'w', encoding='utf-8') as f:
+        json.dump({'study': st, 'summaries': [r['summary'] for r in results]}, f, indent=1)
+    with open(os.path.join(out, 'study.md'), 'w', encoding='utf-8') as f:
+        f.write(study_table([r['summary'] for r in results]))
+    return [r['summary'] for r in results]
+
+
+def study_table(summaries):
+    """The markdown table of the study, a row per batch."""
+    head = ['scenario', 'condition', 'strategy', 'starts'] + [c[1] for c in COLUMNS]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for s in summaries:
+        cells = [s['scenario'], s['condition'], s['strategy'], str(s['samples'])]
+        for key, _, fmt in COLUMNS:
+            v = s.get(key)
+            cells.append('-' if v is None else fmt.format(v))
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def study_figure(results, out):
+    """The closest approach and the time to converge of each batch of one scenario."""
+    if not results:
+        return
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    s0 = results[0]['summary']
+    D, d = s0['D'], s0['d']
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    for r in results:
+        s = r['summary']
+        label = f"{s['strategy']}, {s['condition']}"
+        a1.hist([x['min_distance'] for x in r['rows']], bins=60, histtype='step', lw=1.4,
+                label=label)
+        a2.hist([x['time_to_converge'] for x in r['rows'] if x['time_to_converge'] is not None],
+                bins=60, histtype='step', lw=1.4,
+                label=f"{label} ({100 * s['converged']:.1f}% converge)")
+    a1.axvline(2 * D, color='r', label='2D (contact)')
+    a1.axvline(2 * (D + d), color='orange', ls='--', label='2(D+d)')
+    a1.set_xlabel('closest approach of any pair in a run [m]')
+    a1.set_ylabel('runs')
+    a1.set_yscale('log')
+    a2.set_xlabel('in formation from [s] (runs that converge)')
+    a2.set_yscale('log')
+    a1.legend(fontsize=7)
+    a2.legend(fontsize=7)
+    fig.suptitle(f"{s0['scenario']}: {s0['samples']} starts (seed {s0['seed']}), "
+                 f"dt = {s0['dt']:g} s, {s0['duration']:g} s")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, f"{s0['scenario']}.png"), dpi=110)
+    plt.close(fig)
