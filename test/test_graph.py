@@ -221,3 +221,30 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
         # each odom: the follower and the supervisor; each cmd_vel: the sim
         g.spin_until(lambda: [p.get_subscription_count() for p in pubs] == [2, 1, 2, 1], 20,
                      'every publisher matched')
+
+
+@pytest.mark.parametrize('over', [
+    [('strategy', 'lookahead')],
+    [('strategy', 'lookahead'), ('odom_noise', [0.02, 0.008726646259971648]),
+     ('command_delay', 0.02)],
+], ids=['lookahead', 'lookahead-disturbed'])
+def test_lookahead_graph_equals_the_offline_runner(over):
+    """The designed strategy in the node graph (the supervisor designs P_x and T_r by its
+    rollouts in Python, each follower filters its command with what reaches it, the sim adds
+    the odometry noise and holds the commands back) against the runner, in lockstep."""
+    path = config_path('paper_outside')
+    over = over + [('dt', 0.002), ('duration', 3.0)]
+    sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=300)
+    offline = run_scenario(load_scenario(path, over))
+    kinds = ('switch_to_ll', 'return_to_vr', 'unresolved', 'range_guard', 'stalled')
+    switch = [e for e in offline['events'] if e['kind'] in kinds]
+    assert any(e['design'] == 'lookahead' for e in switch if e['kind'] == 'switch_to_ll')
+    got = [e.as_dict() for e in sup.events]
+    assert [(e['kind'], e['robot'], e['t'], e['design']) for e in got] == \
+        [(e['kind'], e['robot'], pytest.approx(e['t'], abs=1e-9), e['design']) for e in switch]
+    for g, w in zip(got, switch):
+        assert g['target'] == pytest.approx(w['target'], abs=1e-9)
+        assert g['T_r'] == pytest.approx(w['T_r'], abs=1e-9)
+    for name, pose in sim.pose.items():
+        assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
+                                         abs=1e-9)

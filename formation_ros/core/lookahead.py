@@ -14,9 +14,9 @@ its current mode (VR, eq. 9, or the rest of its l-l phase, eq. 19), the yielding
 l-l to the candidate for T_c, then for ``horizon`` more. A candidate is kept when, in the
 rollout,
 
-  * it stays 2 D + safety margin from everyone (no contact) and within R_bar - (D + d) of
-    the reference (Theorem 1, with room for the rollout's coarser step and the safety
-    layer it does not model);
+  * it stays 2 D + safety margin from every higher-priority robot (no contact; a lower one
+    in the way yields, assumption iv) and within R_bar - D of the reference (Theorem 1,
+    with room for the rollout's coarser step and the safety layer it does not model);
   * during the designed phase its commands stay within the bounds (v_bound, omega_bound,
     v_max, omega_max) and B_ll is not singular;
   * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
@@ -124,8 +124,8 @@ def rollout(lo, j, a, b, target, T_c, t, poses, prio, by_prio, mode, leaders, ph
     v_cap, w_cap = look[LF_V_CAP], look[LF_W_CAP]
     contact = 2.0 * D + look[LF_MARGIN]
     # Theorem 1 with room for what the rollout does not model (its coarser step, the
-    # safety layer): the clearance D + d
-    reach = R_bar - (D + d)
+    # safety layer): a body radius D
+    reach = R_bar - D
     for m in range(R):
         roll[m][R_X] = poses[m][0]
         roll[m][R_Y] = poses[m][1]

@@ -154,20 +154,20 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
     ``roll``: its scratch); a robot in l-l that collides with a higher-priority robot
     other than its leaders, so that its leaders would now be a pair nearer by more than d,
     switches again, to a new phase; a phase that carries its robot
-    beyond R_bar - (D + d) from the reference ends there (range_guard, then return_to_vr),
+    beyond R_bar - D from the reference ends there (range_guard, then return_to_vr),
     and a robot that far stays in VR, which brings it back, before it may switch again; a
     robot in VR whose formation error stalls (_stalled) switches to a designed phase as if
     it collided (stalled, then switch_to_ll).
     State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``phase_f[i]``, ``phase_i[i]`` (the phase),
     ``unresolved[i]``; events go to the buffers."""
     R = len(by_prio)
-    guard = R_bar - (D + d)
+    guard = R_bar - D                   # the lookahead's range guard (as its rollouts')
     for j in range(R):
         n = by_prio[j]
         if mode[n] != LL:
             continue
         # the lookahead's range guard (Theorem 1): a phase that carries its robot to within
-        # D + d of R_bar ends early
+        # D of R_bar ends early
         early = strategy != PAPER and norm2(poses[n][0] - poses[ref][0],
                                             poses[n][1] - poses[ref][1]) > guard
         if early:
