@@ -83,6 +83,12 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
     # automatic P_x, actuator limits, a short range (lost input): the other branches
     ('paper_outside', {'dt': 0.01, 'duration': 4.0, 'target_design': 'auto', 'v_max': 8.0,
                        'accel_max': 30.0, 'R_bar': 14.0, 'input_timeout': 0.05}),
+    # the designed strategy: rollouts, the speed barrier, noise (hashed integers), a delay,
+    # the robust attractor
+    ('paper_outside', {'dt': 0.002, 'duration': 4.0, 'strategy': 'lookahead',
+                       'odom_noise': [0.02, 0.0087], 'command_delay': 0.02,
+                       'attractor': 'robust'}),
+    ('six_followers', {'dt': 0.005, 'duration': 4.0, 'strategy': 'lookahead'}),
 ])
 def test_compiled_equals_the_same_functions_run_as_python(config, over):
     sc = scenario_from_parameters(dict(read_parameter_file(config_path(config)), **over))

@@ -86,3 +86,34 @@ def test_exponents_outside_omega_are_refused(p, q):
 @pytest.mark.parametrize('p,q', OMEGA)
 def test_omega_members_are_accepted(p, q):
     check_exponent(p, q)
+
+
+def _integrate(rate, z0, alpha, T, rho, disturbance, dt=1e-4):
+    """l = l_d - z under l_dot = rate(z) + disturbance(t) (Euler); returns z at T."""
+    z, t = z0, 0.0
+    for _ in range(int(round(T / dt))):
+        z -= dt * (rate(z) + disturbance(t))
+        t += dt
+    return z
+
+
+@pytest.mark.parametrize('z0', [6.0, -4.0])
+@pytest.mark.parametrize('p, q', [(2, 3), (1, 3), (3, 5)])
+def test_the_robust_attractor_reaches_its_band_by_T_r_under_a_bounded_disturbance(z0, p, q):
+    """|delta| <= rho on l_dot (a noisy distance, a late command): the robust law is within
+    its band at T_r; the paper's attractor under the same disturbance is left farther off."""
+    from formation_ros.core.terminal_attractor import attractor_rate, robust_attractor_rate
+    T, rho, band = 1.5, 1.0, 0.02
+    alpha = attractor_gain(z0, T, p, q)
+
+    def delta(t):
+        return 0.95 * rho * math.copysign(1.0, math.sin(9.0 * t + 0.3))
+
+    robust = _integrate(lambda z: robust_attractor_rate(z, alpha, p, q, rho, band), z0, alpha,
+                        T, rho, delta)
+    paper = _integrate(lambda z: attractor_rate(z, z0, alpha, p, q), z0, alpha, T, rho, delta)
+    assert abs(robust) <= band + 1e-3
+    assert abs(paper) > abs(robust)
+    # and without a disturbance the robust law is no slower than the paper's
+    assert abs(_integrate(lambda z: robust_attractor_rate(z, alpha, p, q, rho, band), z0,
+                          alpha, T, rho, lambda t: 0.0)) <= band

@@ -1,0 +1,114 @@
+"""The designed strategy's design rule (core/lookahead.py) on hand-built geometries, and the
+strategy on the paper's outside scenario."""
+
+import math
+
+import pytest
+
+from formation_ros.core import lookahead as L
+from formation_ros.core.accessible_area import in_accessible_area
+from formation_ros.core.ll_control import ll_distances, point_ahead
+from formation_ros.core.ll_phase import SW_FLOATS, VR
+from formation_ros.core.scenario import load_scenario
+from formation_ros.core.switching import clearances
+from formation_ros.runner import run_scenario
+
+from conftest import config_path
+
+# the paper's outside scenario at its first collision (t = 0.411 s): follower 2, right of
+# follower 1, must reach its formation target on the left (sec. IV, Fig. 7)
+T0 = 0.411
+POSES = [(0.0, 2.055, math.pi / 2), (6.0, -3.946, math.pi / 2), (10.458, 0.786, -2.928)]
+
+
+def scenario(**over):
+    return load_scenario(config_path('paper_outside'),
+                         [('strategy', 'lookahead')] + list(over.items()))
+
+
+def design(sc, poses=POSES, t=T0):
+    R = len(poses)
+    prio = [rb.priority for rb in sc.robots]
+    by_prio = sorted(range(R), key=prio.__getitem__)
+    roll = [[0.0] * L.ROLL_FLOATS for _ in range(R)]
+    return L.lookahead_design(2, 2, 0, 1, t, poses, prio, by_prio, [VR] * R,
+                              [[-1, -1] for _ in range(R)],
+                              [[0.0] * SW_FLOATS for _ in range(R)], clearances(sc), 0,
+                              sc.D, sc.d, sc.R_bar, sc.T_r, sc.target_margin,
+                              L.lookahead_numbers(sc, sc.path.code), roll)
+
+
+def test_the_design_goes_around_follower1_inside_the_accessible_area():
+    sc = scenario()
+    found, kept, target, l_desired, T_c = design(sc)
+    assert found and kept
+    p3 = point_ahead(POSES[2], sc.D)
+    # P_x in the accessible area with the design's margin (sec. 3.4): within R_bar of the
+    # reference and on follower 2's side of the line through its leaders
+    assert in_accessible_area(target, POSES[0], POSES[0], POSES[1], p3, sc.R_bar,
+                              sc.target_margin)
+    # eq. (23): l^d clear of 2 (D + d), and l^d are P_x's distances to the leaders
+    assert min(l_desired) > 2 * (sc.D + sc.d)
+    assert l_desired[0] == pytest.approx(math.dist(target, POSES[0][:2]))
+    assert l_desired[1] == pytest.approx(math.dist(target, POSES[1][:2]))
+    # around follower 1 (behind it), not through the gap between it and the reference
+    assert target[1] < POSES[1][1] - 2 * (sc.D + sc.d)
+    assert T_c == sc.T_r
+
+
+def test_the_paper_design_of_the_same_collision_is_the_one_that_cycles():
+    """The paper's automatic P_x for the same geometry is the admissible point nearest the
+    formation target, next to the gap: the lookahead's rollout rejects it."""
+    from formation_ros.core.yielding import AUTO, assign_target
+    sc = scenario()
+    found, _, paper_px, _, case, _, _, _ = assign_target(
+        2, 0, 1, POSES, clearances(sc), 0, sc.D, sc.d, sc.R_bar, AUTO, (0.0, 0.0),
+        sc.target_margin)
+    assert found and case == 0                      # 'outside' (sec. 3.4)
+    R = len(POSES)
+    prio = [rb.priority for rb in sc.robots]
+    roll = [[0.0] * L.ROLL_FLOATS for _ in range(R)]
+    kept, _, _ = L.rollout(2, 2, 0, 1, paper_px, sc.T_r, T0, POSES, prio, [0, 1, 2],
+                           [VR] * R, [[-1, -1]] * R, [[0.0] * SW_FLOATS] * R,
+                           clearances(sc), 0, sc.D, sc.d, sc.R_bar, sc.T_r,
+                           sc.target_margin, L.lookahead_numbers(sc, sc.path.code), roll)
+    assert not kept
+
+
+def test_a_speed_cap_stretches_T_c_so_the_attractor_stays_within_it():
+    sc = scenario(v_max=4.0)
+    found, kept, target, l_desired, T_c = design(sc)
+    assert found
+    l0 = ll_distances(POSES[2], (POSES[0], POSES[1]), sc.D)
+    z = max(abs(l_desired[0] - l0[0]), abs(l_desired[1] - l0[1]))
+    s = 1.0 - sc.p / sc.q
+    assert T_c > sc.T_r
+    assert z / (s * T_c) <= 0.5 * 4.0 + 1e-12          # the attractor's first rate (eq. 17)
+    assert L.reaching_time(0.1, sc.T_r, sc.p, sc.q, 4.0) == sc.T_r
+
+
+def test_no_admissible_point_is_said():
+    """Leaders on top of each other: no singular line, so no accessible area (sec. 3.4)."""
+    sc = scenario()
+    poses = [POSES[0], (0.0, 2.055, math.pi / 2), POSES[2]]
+    found, kept, _, _, T_c = design(sc, poses)
+    assert not found and not kept and T_c == sc.T_r
+
+
+def test_lookahead_settles_the_outside_scenario_without_contact():
+    """The paper's method cycles here for ever (docs/reproduction.md); the designed one
+    switches once, goes around follower 1 and settles, its bodies never closer than the
+    clearance of eq. (5) allows, inside R_bar (Theorem 1)."""
+    sc = scenario(dt=0.001, duration=20.0)
+    res = run_scenario(sc)
+    m = res['metrics']
+    switches = [e for e in res['events'] if e['kind'] == 'switch_to_ll']
+    assert [e['design'] for e in switches] == ['lookahead']
+    assert not m['physical_contact'] and m['min_distance']['value'] > 2 * sc.D + 1.0
+    assert m['within_range'] and m['converged']
+    assert m['time_to_converge'] < 10.0
+    assert max(m['final_formation_error'].values()) < 1e-6
+    paper = run_scenario(load_scenario(config_path('paper_outside'),
+                                       [('dt', 0.001), ('duration', 20.0)]))
+    assert not paper['metrics']['converged']
+    assert paper['metrics']['switches'] > 5
