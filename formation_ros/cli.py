@@ -96,6 +96,12 @@ def cmd_report(args):
     return 0
 
 
+def cmd_verdict(args):
+    from .report.report import verdicts_side_by_side
+    print(verdicts_side_by_side(args.runs))
+    return 0
+
+
 def cmd_bag_recover(args):
     from .bag.recover import recover
     counts = recover(args.path)
@@ -256,6 +262,10 @@ def build_parser():
                     'per worker thread, at most 100)')
     bt.add_argument('--out', help='output folder (default runs/batch-<scenario>-<seed>)')
     bt.set_defaults(func=cmd_batch)
+
+    vd = sub.add_parser('verdict', help='the verdicts of several runs side by side')
+    vd.add_argument('runs', nargs='+', help='run folders, bags or formation run JSON')
+    vd.set_defaults(func=cmd_verdict)
 
     sd = sub.add_parser('study', help='batches over scenarios, strategies and conditions '
                         '(docs/safety.md)')

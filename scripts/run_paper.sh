@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Set up, then run the paper's outside scenario (Table 1) through the ROS 2 node graph, one
 # process per robot, and print the collision table the supervisor published, beside the
-# offline runner's at the same step, then the report of the recorded bag (verdict and figures).
+# offline runner's at the same step; then run the designed strategy (lookahead,
+# docs/safety.md) on the same scenario through the graph too, and print the verdicts of the
+# two recorded bags side by side (figures in each run's report/).
 # Usage: scripts/run_paper.sh [paper_outside|paper_inside|FILE] [run_graph.sh options]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -14,4 +16,12 @@ bash "$here/run_graph.sh" "$scenario" --dt "$dt" --out "$out" "$@"
 echo
 formation run "$scenario" --dt "$dt" --json "$out/offline.json" --compare "$out/events.json"
 echo
-formation report "$out" | sed -n '/^Verdict/,$p'
+formation report "$out" > /dev/null
+echo
+echo "The designed strategy (strategy: lookahead) on the same scenario:"
+bash "$here/run_graph.sh" "$scenario" --dt "$dt" --out "$out-lookahead" "$@" \
+    -p strategy:=lookahead
+formation report "$out-lookahead" > /dev/null
+echo
+formation verdict "$out" "$out-lookahead"
+echo "figures: $out/report, $out-lookahead/report"

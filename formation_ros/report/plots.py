@@ -34,11 +34,20 @@ def snapshot(path, params, trajectory, events, title):
             ax.arrow(x, y, D * np.cos(th), D * np.sin(th), color=c, width=0.05,
                      length_includes_head=True)
         if e.get('target'):
-            ax.plot(*e['target'], 'kx', ms=7)
+            fallback = e.get('design', '').endswith('fallback')
+            ax.plot(*e['target'], 'x', color='r' if fallback else 'k', ms=8, mew=2)
+            ax.annotate(f"P_x {e['robot']} t={e['t']:.2f} ({e.get('design', '')})",
+                        e['target'], fontsize=6, xytext=(4, 4), textcoords='offset points')
+    # where the safety layer began to act (the follower's 'filtered' episodes)
+    for e in (e for e in events if e['kind'] == 'filtered' and e['robot'] in names):
+        k = min(int(np.searchsorted(t, e['t'] - 1e-12)), len(t) - 1)
+        i = names.index(e['robot'])
+        ax.plot(*poses[i, k, :2], 's', ms=3, mfc='none', color='m')
     ax.set_aspect('equal')
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
-    ax.set_title(title + '\ncircles D (solid) and D + d (dashed) at each switch; x: P_x')
+    ax.set_title(title + '\ncircles D (solid) and D + d (dashed) at each switch;\nx: P_x '
+                 '(red: a fallback design); squares: the safety layer acts', fontsize=9)
     ax.legend(loc='best', fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -92,17 +101,29 @@ def pair_distances(path, params, trajectory, title):
     plt.close(fig)
 
 
-def modes(path, trajectory, title):
+MARKS = {'filtered': ('|', 'm', 'safety layer acts'), 'range_guard': ('v', 'r', 'range guard'),
+         'stalled': ('o', 'k', 'stalled'), 'unresolved': ('*', 'r', 'unresolved')}
+
+
+def modes(path, trajectory, title, events=()):
     t = np.asarray(trajectory['t'])
     names = list(trajectory['robots'])
-    fig, ax = plt.subplots(figsize=(8, 0.5 + 0.5 * len(names)))
+    fig, ax = plt.subplots(figsize=(8, 0.8 + 0.5 * len(names)))
     for i, n in enumerate(names):
         m = np.array([1.0 if x == 'll' else 0.0 for x in trajectory['mode'][n]])
         ax.fill_between(t, i, i + 0.8 * m, step='post', alpha=0.7)
         ax.plot(t, i + 0 * m, color='k', lw=0.5)
+    for kind, (marker, color, label) in MARKS.items():
+        at = [(e['t'], names.index(e['robot']) + 0.4) for e in events
+              if e['kind'] == kind and e['robot'] in names]
+        if at:
+            ax.plot(*zip(*at), marker, color=color, ms=8, ls='none', label=label)
+    if any(e['kind'] in MARKS for e in events):
+        ax.legend(fontsize=7, loc='upper right')
     ax.set_yticks([i + 0.4 for i in range(len(names))], names)
     ax.set_xlabel('t [s]')
-    ax.set_title(title + ': l-l control (filled) and VR tracking')
+    ax.set_title(title + ': l-l control (filled) and VR tracking; the events that began '
+                 'an episode')
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -58,11 +58,11 @@ def make_report(path, out=None):
     figs = {'snapshot.png': 'motion snapshot (Figs. 7/9)',
             'rl_distance.png': 'distance from the reference in the r-l directions (Figs. 8/10)',
             'pair_distances.png': 'every pairwise distance against 2D and 2(D+d)',
-            'modes.png': 'mode of each robot over time'}
+            'modes.png': 'mode of each robot over time, safety-layer interventions'}
     plots.snapshot(out / 'snapshot.png', params, traj, events, name)
     plots.rl_distances(out / 'rl_distance.png', params, traj, name)
     plots.pair_distances(out / 'pair_distances.png', params, traj, name)
-    plots.modes(out / 'modes.png', traj, name)
+    plots.modes(out / 'modes.png', traj, name, events)
     (out / 'report.txt').write_text(text + '\n')
     md = [f'# Report: {name}', '', f'Source: {run["source"]}', '', '```', text, '```', '']
     md += [f'![{v}]({k})' for k, v in figs.items()]
@@ -70,3 +70,19 @@ def make_report(path, out=None):
     with open(out / 'metrics.json', 'w', encoding='utf-8') as f:
         json.dump({'metrics': run['metrics'], 'verdict': checks}, f, indent=1)
     return out, text
+
+
+def verdicts_side_by_side(paths):
+    """The verdict of several runs (bags, run folders or run JSON) as one table: a row per
+    check, a column per run, headed by its strategy; then each run's numbers."""
+    runs = [load_run(p) for p in paths]
+    checks = [verdict(r['parameters'], r['metrics'], r['trajectory']) for r in runs]
+    heads = [f"{r['parameters'].get('strategy', 'paper')}" for r in runs]
+    width = max(len(c) for c, _, _ in checks[0]) + 2
+    lines = ['Verdict'.ljust(width + 2) + ''.join(f'{h:<12}' for h in heads)]
+    for k, (check, _, _) in enumerate(checks[0]):
+        lines.append(f'  {check:<{width}}' + ''.join(f'{c[k][1]:<12}' for c in checks))
+    for head, path, cs in zip(heads, paths, checks):
+        lines += ['', f'{head}: {path}']
+        lines += [f'  {status:4}  {check}: {why}' for check, status, why in cs]
+    return '\n'.join(lines)

@@ -7,11 +7,23 @@ def collision_rows(events):
 
 
 def format_collision_table(events, title='Collision information'):
-    """No., t, l_13^d, l_23^d, case, as the paper prints them (4 decimals)."""
-    lines = [title, f"{'No.':>4}  {'t':>9}  {'l13d':>9}  {'l23d':>9}  case"]
-    for i, e in enumerate(collision_rows(events), 1):
+    """No., t, l_13^d, l_23^d, case, as the paper prints them (4 decimals); a designed
+    strategy's rows add who yields, P_x, the phase's T_r and the design."""
+    rows = collision_rows(events)
+    designed = any(e.get('design', '').startswith('lookahead') for e in rows)
+    head = f"{'No.':>4}  {'t':>9}  {'l13d':>9}  {'l23d':>9}  case"
+    if designed:
+        head += f"     {'robot':<11} {'P_x':>17}  {'T_r':>5}  design"
+    lines = [title, head]
+    for i, e in enumerate(rows, 1):
         l13, l23 = e['l_desired']
-        lines.append(f"{i:>4}  {e['t']:>9.4f}  {l13:>9.4f}  {l23:>9.4f}  {e['case']}")
+        line = f"{i:>4}  {e['t']:>9.4f}  {l13:>9.4f}  {l23:>9.4f}  {e['case']:<7}"
+        if designed:
+            px = '({:.2f}, {:.2f})'.format(*e['target']) if e.get('target') else '-'
+            T_r = e.get('T_r')
+            line += (f"  {e['robot']:<11} {px:>17}  "
+                     f"{'-' if T_r is None else format(T_r, '.2f'):>5}  {e['design']}")
+        lines.append(line.rstrip())
     if len(lines) == 2:
         lines.append('   (no collision detected)')
     return '\n'.join(lines)
