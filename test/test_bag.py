@@ -134,3 +134,20 @@ def test_sigkilled_recorder_is_recovered_losing_at_most_0_2_s(tmp_path):
         last = max(t for c, t, _ in r.messages() if c.topic == '/reference/odom')
     assert killed_at - last <= 0.2e9, f'lost {(killed_at - last) * 1e-9:.3f} s'
     assert list(bag.glob('*.mcap.damaged'))
+
+
+def test_a_file_cut_anywhere_is_salvaged_up_to_the_cut(recorded, tmp_path):
+    """A crash may cut the file inside any record, its length field included (read as a
+    short struct): the salvage keeps every whole chunk before the cut and never raises."""
+    from formation_ros.bag.recover import salvage
+    bag, _, _ = recorded
+    data = next(bag.glob('*.mcap')).read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    kept = []
+    for end in range(8, len(data), max(1, len(data) // 150)):
+        for extra in range(0, 9, 3):            # and a few bytes into a length field
+            cut.write_bytes(data[:end + extra])
+            topics, clean = salvage(cut)
+            kept.append(sum(len(m) for _, _, _, m in topics))
+            assert not clean
+    assert kept == sorted(kept) and kept[-1] > 0

@@ -11,6 +11,7 @@ kept beside it as ``<name>.mcap.damaged``: recorded data is never deleted.
 
 import os
 import shutil
+import struct
 from pathlib import Path
 
 from mcap.exceptions import McapError
@@ -50,8 +51,10 @@ def salvage(mcap_path):
                 rec = next(records)
             except StopIteration:
                 break
-            except (McapError, EOFError, ValueError, OSError):
-                clean = False    # truncated record or chunk: the crash point, stop there
+            except (McapError, EOFError, ValueError, OSError, struct.error):
+                # a truncated record or chunk (a short length field: struct.error): the
+                # crash point, stop there
+                clean = False
                 break
             if isinstance(rec, Schema):
                 schemas[rec.id] = rec
