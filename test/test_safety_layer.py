@@ -35,7 +35,6 @@ def closest_approach(seed, delay_steps, steps=2500, barrier=True):
         poses[0] = (poses[0][0], poses[0][1] + 6.0, math.pi / 2)
     applied = [(5.0, 0.0)] + [(0.0, 0.0)] * 3
     queues = [[[0.0, 0.0] for _ in range(delay_steps)] for _ in poses]
-    lag = DT * (1 + delay_steps)
     worst = math.inf
     for k in range(steps):
         held = [[p[0], p[1], p[2], u[0]] for p, u in zip(poses, applied)]
@@ -44,7 +43,8 @@ def closest_approach(seed, delay_steps, steps=2500, barrier=True):
             v, w = adversarial(rng, poses[n], [p for m, p in enumerate(poses) if m != n])
             if barrier:
                 v, w, _ = speed_barrier(v, w, n, poses[n], 0, [0.0] * 4, held, 0.0, 1.0, D,
-                                        R_BAR, MARGIN, GAMMA, lag)
+                                        R_BAR, MARGIN, GAMMA, DT, queues[n],
+                                        k % delay_steps if delay_steps else 0)
             cmds.append((max(-200.0, min(200.0, v)), w))
         applied = [delayed_command(queues[n], k, cmds[n]) for n in range(4)]
         poses = [rk4_step(p, u, DT) for p, u in zip(poses, applied)]
@@ -67,7 +67,7 @@ def test_without_the_barrier_the_same_commands_collide():
 def test_a_harmless_command_passes_unchanged():
     held = [[0.0, 40.0, math.pi / 2, 5.0], [0.0, 0.0, math.pi / 2, 0.0], [20.0, 0.0, 0.0, 1.0]]
     out = speed_barrier(3.0, 0.4, 1, (0.0, 0.0, math.pi / 2), 0, [0.0] * 3, held, 0.0, 1.0,
-                        D, R_BAR, MARGIN, GAMMA, DT)
+                        D, R_BAR, MARGIN, GAMMA, DT, [], 0)
     assert out == (3.0, 0.4, -1)
 
 
@@ -75,15 +75,15 @@ def test_it_names_the_robot_that_bound_the_command_and_keeps_to_the_range():
     held = [[0.0, 40.0, math.pi / 2, 5.0], [0.0, 0.0, math.pi / 2, 0.0],
             [0.0, 5.0, -math.pi / 2, 0.0]]
     v, w, by = speed_barrier(20.0, 0.0, 1, (0.0, 0.0, math.pi / 2), 0, [0.0] * 3, held, 0.0,
-                             1.0, D, R_BAR, MARGIN, GAMMA, DT)
+                             1.0, D, R_BAR, MARGIN, GAMMA, DT, [], 0)
     assert by == 2 and v < 20.0 and w == 0.0
     # facing away from the reference at the edge of R_bar: it may not drive farther out
     held = [[0.0, 0.0, math.pi / 2, 0.0], [0.0, -59.9, -math.pi / 2, 0.0]]
     v, _, by = speed_barrier(10.0, 0.0, 1, (0.0, -59.9, -math.pi / 2), 0, [0.0] * 2, held,
-                             0.0, 1.0, D, R_BAR, MARGIN, GAMMA, DT)
+                             0.0, 1.0, D, R_BAR, MARGIN, GAMMA, DT, [], 0)
     assert by == 0 and v <= 0.0
     # a robot heard too long ago does not count
     v, _, by = speed_barrier(20.0, 0.0, 1, (0.0, 0.0, math.pi / 2), 0, [0.0, 0.0, -5.0],
                              [[0.0, 40.0, math.pi / 2, 5.0], [0.0, 0.0, math.pi / 2, 0.0],
-                              [0.0, 5.0, 0.0, 0.0]], 0.0, 1.0, D, R_BAR, MARGIN, GAMMA, DT)
+                              [0.0, 5.0, 0.0, 0.0]], 0.0, 1.0, D, R_BAR, MARGIN, GAMMA, DT, [], 0)
     assert (v, by) == (20.0, -1)

@@ -86,15 +86,16 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
 
 
 @jitable(inline=True)
-def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety):
+def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety, sent,
+                  first):
     """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
     robot it holds (``held_t``, ``held``: hold_put): (v, omega, by). ``NO_FILTER`` passes the
     command on; a filter that changes it names the robot that made it (by >= 0: a 'filtered'
-    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar, lag: the
-    step plus the command delay)."""
+    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar, dt);
+    ``sent``, ``first``: the commands in flight (a command delay), safety_layer.py."""
     if kind == SPEED_BARRIER:
         return speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, safety[2],
-                             safety[0], safety[1], safety[3])
+                             safety[0], safety[1], safety[3], sent, first)
     return v, w, -1
 
 
@@ -117,17 +118,17 @@ def finish_command(ctl, v, w, singular, v_bound, omega_bound, dt, limits):
 def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                      leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
                      singular_threshold, attractor, filter_kind, who, held_t, held, now,
-                     timeout, safety, bounds, dt, limits):
+                     timeout, safety, sent, bounds, dt, limits):
     """The pipeline of the module docstring: (v, omega, status, singular, saturated,
     limited, filtered by (-1: not), (l_13, l_23)). ``who`` = (this follower, the
-    reference), ``bounds`` = (v_bound, omega_bound)."""
+    reference, the oldest slot of ``sent``), ``bounds`` = (v_bound, omega_bound)."""
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
         l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor)
     filtered = -1
     if status == ST_OK:
         v, w, filtered = safety_filter(filter_kind, v, w, who[0], own, who[1], held_t, held,
-                                       now, timeout, D, safety)
+                                       now, timeout, D, safety, sent, who[2])
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, bounds[0],
                                                         bounds[1], dt, limits)
     return v, w, status, singular, saturated, limited, filtered, dist
@@ -199,8 +200,10 @@ class FollowerController:
         self.names = [r.name for r in sc.robots]
         self.index = self.names.index(name)
         self.attractor = attractor_of(sc)
-        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar,
-                       self.dt + sc.delay_steps * sc.dt)
+        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar, self.dt)
+        # the commands sent that have not acted yet (the sim holds them command_delay)
+        self.sent = [[0.0, 0.0] for _ in range(sc.delay_steps)]
+        self.k = 0
         self.nobody = InputHold(0.0, self.names)
 
     def command(self, own_pose, reference, assignment=None, leaders=None, hold=None, now=0.0):
@@ -225,9 +228,13 @@ class FollowerController:
         v, w, status, singular, saturated, limited, filtered, dist = follower_command(
             self.ctl, own_pose, reference is not None, ref_pose, v_r, ll, has_leaders, poses,
             speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, T_r,
-            sc.singular_threshold, self.attractor, self.filter, (self.index, 0), hold.held_t,
-            hold.held, now, hold.timeout, self.safety, (sc.v_bound, sc.omega_bound), self.dt,
-            self.limits)
+            sc.singular_threshold, self.attractor, self.filter,
+            (self.index, 0, self.k % len(self.sent) if self.sent else 0), hold.held_t,
+            hold.held, now, hold.timeout, self.safety, self.sent,
+            (sc.v_bound, sc.omega_bound), self.dt, self.limits)
+        if self.sent:
+            self.sent[self.k % len(self.sent)] = [v, w]
+        self.k += 1
         return FollowerCommand(v, w, 'll' if ll else 'vr', STATUS_NAMES[status], singular,
                                dist if ll and status == ST_OK else (), saturated, limited,
                                filtered >= 0, self.names[filtered] if filtered >= 0 else '')

@@ -42,8 +42,8 @@ def _bound(a, b, m, lo, hi, lo_by, hi_by):
 
 @jitable(inline=True)
 def _bearings(theta, w, lag, nx, ny):
-    """The least and greatest e . n over the headings the robot may have while a command
-    acts: theta to theta + omega lag (the step and the command delay)."""
+    """The least and greatest e . n over the headings the robot has while a command acts:
+    theta to theta + omega lag."""
     a1 = math.cos(theta) * nx + math.sin(theta) * ny
     a2 = math.cos(theta + w * lag) * nx + math.sin(theta + w * lag) * ny
     lo, hi = min(a1, a2), max(a1, a2)
@@ -61,36 +61,48 @@ def _bearings(theta, w, lag, nx, ny):
 
 @jitable
 def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma,
-                  lag):
+                  dt, sent, first):
     """(v, omega, the robot whose barrier bound v, or -1 when v passes unchanged) for
     follower n at pose ``own``, from the robots it holds (``held[m]`` = x, y, theta, v
     heard at ``held_t[m]``, fresh within ``timeout``); ``R_bar`` > 0 adds the range
-    barrier. Each barrier holds for every heading the robot may have while the command
-    acts (``lag``: the step and the command delay, turning at omega): a barrier linear in
-    e . n holds over an interval of it when it holds at its two ends."""
+    barrier. Commands act len(sent) steps of ``dt`` late: ``sent`` holds the commands this
+    follower sent that have not acted yet, the oldest at ``first`` (a ring). The barriers are
+    taken where the command will act: the follower's pose after those commands, the others
+    moved on at their heard velocity; and for every heading it turns through during its own
+    step (a barrier linear in e . n holds over an interval of it when it holds at its two
+    ends)."""
+    nd = len(sent)
+    x, y, th = own[0], own[1], own[2]
+    for i in range(nd):             # the commands in flight, in the order they act
+        u = sent[(first + i) % nd]
+        mid = th + 0.5 * u[1] * dt
+        x += u[0] * math.cos(mid) * dt
+        y += u[0] * math.sin(mid) * dt
+        th += u[1] * dt
+    ahead = nd * dt
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(held)):
         if m == n or not now - held_t[m] <= timeout + 1e-12:
             continue
-        dx, dy = own[0] - held[m][0], own[1] - held[m][1]
+        vm, tm = held[m][3], held[m][2]
+        dx = x - held[m][0] - vm * math.cos(tm) * ahead
+        dy = y - held[m][1] - vm * math.sin(tm) * ahead
         rho = norm2(dx, dy)
         if rho == 0.0:
             continue
         nx, ny = dx / rho, dy / rho
         h = rho - 2.0 * D - margin
         if m == ref:
-            th = held[m][2]
-            b = -gamma * h + held[m][3] * (math.cos(th) * nx + math.sin(th) * ny)
+            b = -gamma * h + vm * (math.cos(tm) * nx + math.sin(tm) * ny)
         else:
             b = -0.5 * gamma * h
-        a_lo, a_hi = _bearings(own[2], w, lag, nx, ny)
+        a_lo, a_hi = _bearings(th, w, dt, nx, ny)
         lo, hi, lo_by, hi_by = _bound(a_lo, b, m, lo, hi, lo_by, hi_by)
         lo, hi, lo_by, hi_by = _bound(a_hi, b, m, lo, hi, lo_by, hi_by)
         if m == ref and R_bar > 0.0:
             # the range barrier: h = R_bar - margin - rho, d rho/dt <= gamma h
-            br = gamma * (R_bar - margin - rho) + held[m][3] * (
-                math.cos(held[m][2]) * nx + math.sin(held[m][2]) * ny)
+            br = gamma * (R_bar - margin - rho) + vm * (math.cos(tm) * nx + math.sin(tm) * ny)
             lo, hi, lo_by, hi_by = _bound(-a_lo, -br, m, lo, hi, lo_by, hi_by)
             lo, hi, lo_by, hi_by = _bound(-a_hi, -br, m, lo, hi, lo_by, hi_by)
     if lo <= v <= hi:

@@ -78,8 +78,8 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
     timeout = param_f[P_INPUT_TIMEOUT]
     p, q, steps, every = param_i[I_P], param_i[I_Q], param_i[I_STEPS], param_i[I_RECORD_EVERY]
     attractor = (param_i[I_ATTRACTOR], param_f[P_ROBUST], param_f[P_BAND])
-    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar,
-              dt * (1 + len(queue[0])))
+    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar, dt)
+    nd = len(queue[0])
     sigma_xy, sigma_th = param_f[P_NOISE_XY], param_f[P_NOISE_TH]
     hears_all = param_i[I_FILTER] != NO_FILTER
     bounds = (param_f[P_V_BOUND], param_f[P_OMEGA_BOUND])
@@ -141,8 +141,8 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
                 (phase_f[n][S_LD0], phase_f[n][S_LD1]), phase_f[n][S_T0],
                 (clearance[n][0], clearance[n][1]), gain, D, p, q,
                 T_phase, param_f[P_SINGULAR], attractor,
-                param_i[I_FILTER], (n, ref), held_t[n], held[n], t, timeout, safety, bounds, dt,
-                limits)
+                param_i[I_FILTER], (n, ref, k % nd if nd > 0 else 0), held_t[n], held[n], t,
+                timeout, safety, queue[n], bounds, dt, limits)
             if status != ST_OK:
                 counts[N_NO_LINK] += 1
             if singular:
