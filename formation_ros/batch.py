@@ -76,6 +76,7 @@ def sample_row(i, names, start, res):
     filtered = [e for e in res['event_dicts'] if e['kind'] == 'filtered']
     return {'sample': i, 'switches': m['switches'], 'unresolved': m['unresolved'],
             'min_distance': m['min_distance']['value'], 'closest_pair': m['min_distance']['pair'],
+            'min_distance_t': m['min_distance']['t'],
             'contact': m['physical_contact'],
             'max_range': max(m['max_distance_from_reference'].values()),
             'within_range': m['within_range'], 'final_formation_error': fe,

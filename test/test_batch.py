@@ -88,3 +88,28 @@ def test_contact_rate_bound():
         return sum(math.comb(400, k) * p ** k * (1 - p) ** (400 - k) for k in range(11))
     assert cdf(bound) == pytest.approx(0.05, abs=1e-9)
     assert 0.04 < bound < 0.043
+
+
+def test_a_study_meets_every_strategy_with_the_same_starts(tmp_path):
+    """formation study: one batch per (scenario, condition, strategy), the same draws for
+    each strategy, one table row per batch; a bad study file is named."""
+    from formation_ros.core.scenario import ScenarioError
+    from formation_ros.study import read_study, run_study
+    path = tmp_path / 'study.yaml'
+    path.write_text('study:\n  seed: 11\n  dt: 0.01\n  duration: 1.0\n'
+                    '  strategies: [paper, lookahead]\n'
+                    '  conditions: {exact: {}, late: {command_delay: 0.02}}\n'
+                    '  scenarios: {paper_inside: 3}\n')
+    summaries = run_study(str(path), str(tmp_path / 'out'), jobs=1)
+    assert [(s['condition'], s['strategy']) for s in summaries] == [
+        ('exact', 'paper'), ('exact', 'lookahead'), ('late', 'paper'), ('late', 'lookahead')]
+    starts = [json.load(open(tmp_path / 'out' / f'paper_inside-exact-{s}' / 'samples.json'))
+              ['samples'] for s in ('paper', 'lookahead')]
+    assert [r['starts'] for r in starts[0]] == [r['starts'] for r in starts[1]]
+    table = (tmp_path / 'out' / 'study.md').read_text().splitlines()
+    assert len(table) == 2 + 4 and '| paper_inside | late | lookahead | 3 |' in table[-1]
+    assert (tmp_path / 'out' / 'paper_inside.png').exists()
+    path.write_text('study:\n  seed: 1\n  dt: 0.01\n  duration: 1.0\n  strategies: [paper]\n'
+                    '  conditions: {exact: {}}\n  scenarios: {paper_inside: 0}\n')
+    with pytest.raises(ScenarioError, match='study.scenarios.paper_inside'):
+        read_study(str(path))

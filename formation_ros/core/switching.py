@@ -2,10 +2,9 @@
 
 At every sampling step every pair is checked with eq. (5). Of a colliding pair the robot
 with the lower priority (the larger number; the reference never yields) switches from VR
-tracking to l-l control for T_r, then back to VR. Its two leaders: the higher-priority robots
-it collides with, nearest first, then the nearest other higher-priority robots within R_bar,
-two in all, ordered by priority (leader 1 is the higher). With three robots this is the
-paper's rule: the lowest-priority follower yields to the reference and the other follower.
+tracking to l-l control for T_r, then back to VR; its leaders and the paper's P_x are
+yielding.py's. The strategy ``paper`` is that; ``lookahead`` designs P_x and T_r of each
+phase (lookahead.py) and keeps checking a robot in l-l (switching_update's docstring).
 
 ``switching_update`` is the logic (jitable: the engine compiles it, the supervisor node calls
 it as Python); ``SwitchingLogic`` keeps its state for a caller that speaks in robot names.
