@@ -129,7 +129,7 @@ def cmd_study(args):
     out = args.out or os.path.join('runs', 'study-' + os.path.splitext(
         os.path.basename(path))[0])
     os.makedirs(out, exist_ok=True)
-    summaries = run_study(path, out, args.jobs, args.scheduler)
+    summaries = run_study(path, out, args.jobs, args.scheduler, args.only)
     print(f'{len(summaries)} batches in {time.perf_counter() - t0:.0f} s; the table in '
           f'{out}/study.md, the figures and every batch in {out}')
     return 0
@@ -273,6 +273,8 @@ def build_parser():
     sd.add_argument('--jobs', type=int, help='threads of the local cluster')
     sd.add_argument('--scheduler', metavar='ADDRESS', help='a Dask scheduler to run on')
     sd.add_argument('--out', help='output folder (default runs/study-<name>)')
+    sd.add_argument('--only', action='append', metavar='STRATEGY',
+                    help="run only this strategy's batches, reuse the others' from --out")
     sd.set_defaults(func=cmd_study)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')
     ms.add_argument('followers', type=int)

@@ -10,6 +10,7 @@ writes ``study.json``, ``study.md`` (the table of docs/safety.md) and a figure p
 
 import json
 import os
+import time
 
 import yaml
 
@@ -25,10 +26,13 @@ COLUMNS = (
     ('converged', 'converged', '{:.2%}'),
     ('time_to_converge_median', 'in formation from, median [s]', '{:.2f}'),
     ('time_to_converge_p95', '95% [s]', '{:.2f}'),
+    ('deadlocked', 'deadlocked', '{:.2%}'),
     ('mean_switches', 'switches', '{:.2f}'),
     ('mean_filtered_s', 'safety layer acting [s]', '{:.2f}'),
     ('mean_fallbacks', 'fallback designs', '{:.2f}'),
     ('mean_control_effort', 'control effort [m^2/s]', '{:.0f}'),
+    ('mean_peak_speed', 'peak speed [m/s]', '{:.1f}'),
+    ('us_per_step', 'compute per step [us]', '{:.1f}'),
 )
 
 
@@ -51,21 +55,31 @@ def read_study(path):
     return st
 
 
-def run_study(path, out, jobs=None, scheduler=None):
-    """Every batch of the study file ``path``; returns the list of summaries."""
+def run_study(path, out, jobs=None, scheduler=None, only=None):
+    """Every batch of the study file ``path``; returns the list of summaries. ``only``: run
+    the batches of these strategies and take the others' from their folders in ``out``
+    (after a change that leaves those strategies as they were)."""
     st = read_study(path)
     results = []
     for scenario, samples in st['scenarios'].items():
         for condition, extra in st['conditions'].items():
             for strategy in st['strategies']:
+                folder = os.path.join(out, f'{scenario}-{condition}-{strategy}')
+                if only and strategy not in only:
+                    results.append(load_batch(folder))
+                    continue
                 over = [('dt', st['dt']), ('duration', st['duration']),
                         ('strategy', strategy)] + list((extra or {}).items())
+                t0 = time.perf_counter()
                 rows, summary = run_batch(resolve_config(scenario),
                                           samples, st['seed'], overrides=over, jobs=jobs,
                                           scheduler=scheduler)
+                wall = time.perf_counter() - t0
+                steps = samples * round(st['duration'] / st['dt'])
                 summary.update(condition=condition, mean_filtered_s=summary[
-                    'mean_filtered_steps'] * summary['dt'])
-                folder = os.path.join(out, f'{scenario}-{condition}-{strategy}')
+                    'mean_filtered_steps'] * summary['dt'], wall_seconds=wall,
+                    # wall time of a step of one run, on every worker thread together
+                    us_per_step=1e6 * wall * summary['workers'] / steps)
                 write_batch(rows, summary, folder)
                 print(f'[{condition}, {strategy}] ' + format_summary(summary), flush=True)
                 results.append({'summary': summary, 'folder': folder, 'rows': [
@@ -76,6 +90,20 @@ def run_study(path, out, jobs=None, scheduler=None):
     with open(os.path.join(out, 'study.md'), 'w', encoding='utf-8') as f:
         f.write(study_table([r['summary'] for r in results]))
     return [r['summary'] for r in results]
+
+
+def load_batch(folder):
+    """A batch a previous study wrote: its summary and rows."""
+    try:
+        with open(os.path.join(folder, 'summary.json'), encoding='utf-8') as f:
+            summary = json.load(f)['summary']
+        with open(os.path.join(folder, 'samples.json'), encoding='utf-8') as f:
+            rows = json.load(f)['samples']
+    except (OSError, ValueError, KeyError) as exc:
+        raise ScenarioError(f'{folder}: no batch to reuse ({exc}); run it (drop --only)') \
+            from None
+    return {'summary': summary, 'folder': folder, 'rows': [
+        {k: r[k] for k in ('min_distance', 'time_to_converge')} for r in rows]}
 
 
 def study_table(summaries):

@@ -89,6 +89,7 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
                        'odom_noise': [0.02, 0.0087], 'command_delay': 0.02,
                        'attractor': 'robust'}),
     ('six_followers', {'dt': 0.005, 'duration': 4.0, 'strategy': 'lookahead'}),
+    ('six_followers', {'dt': 0.005, 'duration': 4.0, 'strategy': 'cbf'}),
 ])
 def test_compiled_equals_the_same_functions_run_as_python(config, over):
     sc = scenario_from_parameters(dict(read_parameter_file(config_path(config)), **over))

@@ -227,9 +227,10 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
     [('strategy', 'lookahead')],
     [('strategy', 'lookahead'), ('odom_noise', [0.02, 0.008726646259971648]),
      ('command_delay', 0.02)],
-], ids=['lookahead', 'lookahead-disturbed'])
+    [('strategy', 'cbf')],
+], ids=['lookahead', 'lookahead-disturbed', 'cbf'])
 def test_lookahead_graph_equals_the_offline_runner(over):
-    """The designed strategy in the node graph (the supervisor designs P_x and T_r by its
+    """The designed strategy (and the CBF baseline) in the node graph (the supervisor designs P_x and T_r by its
     rollouts in Python, each follower filters its command with what reaches it, the sim adds
     the odometry noise and holds the commands back) against the runner, in lockstep."""
     path = config_path('paper_outside')
@@ -238,7 +239,10 @@ def test_lookahead_graph_equals_the_offline_runner(over):
     offline = run_scenario(load_scenario(path, over))
     kinds = ('switch_to_ll', 'return_to_vr', 'unresolved', 'range_guard', 'stalled')
     switch = [e for e in offline['events'] if e['kind'] in kinds]
-    assert any(e['design'] == 'lookahead' for e in switch if e['kind'] == 'switch_to_ll')
+    if over[0][1] == 'lookahead':
+        assert any(e['design'] == 'lookahead' for e in switch if e['kind'] == 'switch_to_ll')
+    else:                                               # cbf: nobody switches, it filters
+        assert not switch and any(e['kind'] == 'filtered' for e in offline['events'])
     got = [e.as_dict() for e in sup.events]
     assert [(e['kind'], e['robot'], e['t'], e['design']) for e in got] == \
         [(e['kind'], e['robot'], pytest.approx(e['t'], abs=1e-9), e['design']) for e in switch]

@@ -136,7 +136,8 @@ def parameters(sc, record_every):
                          (step.P_SAFETY_RATE, sc.safety_rate),
                          (step.P_NOISE_XY, sc.odom_noise[0]), (step.P_NOISE_TH, sc.odom_noise[1]),
                          (step.P_ROBUST, sc.attractor_robustness),
-                         (step.P_BAND, sc.attractor_band)):
+                         (step.P_BAND, sc.attractor_band),
+                         (step.P_CBF_PROJECTION, sc.cbf_projection)):
         param_f[index] = value
     param_i = np.zeros(step.PI_SIZE, dtype=np.int64)
     param_i[step.I_P], param_i[step.I_Q] = sc.p, sc.q

@@ -9,9 +9,9 @@ UNRESOLVED = 'unresolved'
 RANGE_GUARD = 'range_guard'
 STALLED = 'stalled'
 KINDS = (SWITCH_TO_LL, RETURN_TO_VR, UNRESOLVED, 'singular', 'saturated', 'limited',
-         'input_lost', 'resumed', 'filtered', RANGE_GUARD, STALLED)
+         'input_lost', 'resumed', 'filtered', RANGE_GUARD, STALLED, 'filter_stop')
 (K_SWITCH, K_RETURN, K_UNRESOLVED, K_SINGULAR, K_SATURATED, K_LIMITED, K_INPUT_LOST,
- K_RESUMED, K_FILTERED, K_RANGE_GUARD, K_STALLED) = range(11)
+ K_RESUMED, K_FILTERED, K_RANGE_GUARD, K_STALLED, K_FILTER_STOP) = range(12)
 
 # a follower's input status (the 'other' of an input_lost event)
 STATUS_NAMES = ('ok', 'no_reference', 'no_leaders', 'no_supervision')

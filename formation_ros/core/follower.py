@@ -14,8 +14,9 @@ episodes of singular, saturated, limited or lost input (``ControllerMonitor``).
 import math
 import typing
 
-from .events import (K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED, K_SATURATED, K_SINGULAR,
-                     STATUS_NAMES, emit, new_buffers)
+from .cbf import QP_INFEASIBLE, cbf_filter
+from .events import (K_FILTER_STOP, K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED,
+                     K_SATURATED, K_SINGULAR, STATUS_NAMES, emit, new_buffers)
 from .jit import jitable
 from .limits import actuator_limits, apply_limits
 from .ll_control import ll_control, ll_distances
@@ -29,10 +30,10 @@ ST_OK, ST_NO_REFERENCE, ST_NO_LEADERS, ST_NO_SUPERVISION = range(4)
 # a follower's controller state: phase start (nan: none), z0 (2), alpha (2), last command (2)
 C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
 CTL_FLOATS = 7
-MONITOR_FLAGS = 5           # input_lost, limited, saturated, singular, filtered
+MONITOR_FLAGS = 6           # input_lost, limited, saturated, singular, filtered, stopped
 # safety filters (the stage between the nominal law and the saturation)
-NO_FILTER, SPEED_BARRIER = 0, 1
-FILTERS = {'none': NO_FILTER, 'speed_barrier': SPEED_BARRIER}
+NO_FILTER, SPEED_BARRIER, CBF = 0, 1, 2
+FILTERS = {'none': NO_FILTER, 'speed_barrier': SPEED_BARRIER, 'cbf': CBF}
 
 
 def attractor_of(sc):
@@ -54,6 +55,7 @@ class FollowerCommand(typing.NamedTuple):
     limited: bool = False    # changed by the actuator limits (v_max, ..., alpha_max)
     filtered: bool = False   # changed by the safety filter
     filtered_by: str = ''    # the robot whose barrier bound the command
+    stopped: bool = False    # the filter found no admissible command and stopped the robot
 
 
 @jitable(inline=True)
@@ -89,14 +91,20 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
 def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety, sent,
                   first):
     """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
-    robot it holds (``held_t``, ``held``: hold_put): (v, omega, by). ``NO_FILTER`` passes the
-    command on; a filter that changes it names the robot that made it (by >= 0: a 'filtered'
-    episode and a counted step), -1 otherwise. ``safety`` = (margin, rate, R_bar, dt);
-    ``sent``, ``first``: the commands in flight (a command delay), safety_layer.py."""
+    robot it holds (``held_t``, ``held``: hold_put): (v, omega, by, stopped). ``NO_FILTER``
+    passes the command on; a filter that changes it names the robot that made it (by >= 0:
+    a 'filtered' episode and a counted step), -1 otherwise; ``stopped``: it found no
+    admissible command and answered a stop (a 'filter_stop' episode). ``safety`` = (margin,
+    rate, R_bar, dt, cbf projection); ``sent``, ``first``: the commands in flight (a
+    command delay), safety_layer.py."""
     if kind == SPEED_BARRIER:
         return speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, safety[2],
                              safety[0], safety[1], safety[3], sent, first)
-    return v, w, -1
+    if kind == CBF:
+        v, w, by, answer = cbf_filter(v, w, n, own, ref, held_t, held, now, timeout, D,
+                                      safety[2], safety[0], safety[1], safety[4])
+        return v, w, by, answer == QP_INFEASIBLE
+    return v, w, -1, False
 
 
 @jitable(inline=True)
@@ -125,30 +133,33 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
         l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor)
-    filtered = -1
+    filtered, stopped = -1, False
     if status == ST_OK:
-        v, w, filtered = safety_filter(filter_kind, v, w, who[0], own, who[1], held_t, held,
-                                       now, timeout, D, safety, sent, who[2])
+        v, w, filtered, stopped = safety_filter(filter_kind, v, w, who[0], own, who[1], held_t,
+                                                held, now, timeout, D, safety, sent, who[2])
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, bounds[0],
                                                         bounds[1], dt, limits)
-    return v, w, status, singular, saturated, limited, filtered, dist
+    return v, w, status, singular, saturated, limited, filtered, stopped, dist
 
 
 @jitable(inline=True)
-def monitor_update(active, t, robot, status, singular, saturated, limited, filtered, ev_i,
-                   ev_f, ev_n):
+def monitor_update(active, t, robot, status, singular, saturated, limited, filtered, stopped,
+                   ev_i, ev_f, ev_n):
     """Episodes of a follower's command, once each: 'filtered' (the safety filter acted;
     ``filtered`` is the robot that made it act, -1 for none),
     'input_lost' (no reference or leaders: stopped), 'limited', 'saturated', 'singular' as
     they begin (in that order), 'resumed' when the input is back.
-    ``active`` = [input_lost, limited, saturated, singular, filtered]."""
+    'filter_stop' when the filter found no admissible command (it stopped the robot).
+    ``active`` = [input_lost, limited, saturated, singular, filtered, stopped]."""
     lost = status != ST_OK
     acted = filtered >= 0
-    if not (active[0] or active[1] or active[2] or active[3] or active[4]) and not lost \
-            and not (singular or saturated or limited or acted):
+    if not (active[0] or active[1] or active[2] or active[3] or active[4] or active[5]) \
+            and not lost and not (singular or saturated or limited or acted or stopped):
         return
     if acted and not active[4]:
         emit(ev_i, ev_f, ev_n, K_FILTERED, t, robot, filtered)
+    if stopped and not active[5]:
+        emit(ev_i, ev_f, ev_n, K_FILTER_STOP, t, robot, filtered)
     if lost and not active[0]:
         emit(ev_i, ev_f, ev_n, K_INPUT_LOST, t, robot, status)
     if limited and not active[1]:
@@ -164,6 +175,7 @@ def monitor_update(active, t, robot, status, singular, saturated, limited, filte
     active[2] = 1 if saturated else 0
     active[3] = 1 if singular else 0
     active[4] = 1 if acted else 0
+    active[5] = 1 if stopped else 0
 
 
 @jitable(inline=True)
@@ -200,7 +212,8 @@ class FollowerController:
         self.names = [r.name for r in sc.robots]
         self.index = self.names.index(name)
         self.attractor = attractor_of(sc)
-        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar, self.dt)
+        self.safety = (sc.safety_margin, sc.safety_rate, sc.R_bar, self.dt,
+                       sc.cbf_projection)
         # the commands sent that have not acted yet (the sim holds them command_delay)
         self.sent = [[0.0, 0.0] for _ in range(sc.delay_steps)]
         self.k = 0
@@ -225,7 +238,7 @@ class FollowerController:
             poses, speeds = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), (0.0, 0.0)
             l_desired, t_start, T_r = (0.0, 0.0), 0.0, sc.T_r
         hold = self.nobody if hold is None else hold
-        v, w, status, singular, saturated, limited, filtered, dist = follower_command(
+        v, w, status, singular, saturated, limited, filtered, stopped, dist = follower_command(
             self.ctl, own_pose, reference is not None, ref_pose, v_r, ll, has_leaders, poses,
             speeds, l_desired, t_start, self.clearance, sc.gain, sc.D, sc.p, sc.q, T_r,
             sc.singular_threshold, self.attractor, self.filter,
@@ -237,7 +250,8 @@ class FollowerController:
         self.k += 1
         return FollowerCommand(v, w, 'll' if ll else 'vr', STATUS_NAMES[status], singular,
                                dist if ll and status == ST_OK else (), saturated, limited,
-                               filtered >= 0, self.names[filtered] if filtered >= 0 else '')
+                               filtered >= 0, self.names[filtered] if filtered >= 0 else '',
+                               stopped)
 
 
 class ControllerMonitor:
@@ -256,7 +270,8 @@ class ControllerMonitor:
         by = self.names.index(cmd.filtered_by) if cmd.filtered_by in self.names else \
             (self.index if cmd.filtered else -1)
         monitor_update(self.active, t, self.index, STATUS_NAMES.index(cmd.status),
-                       cmd.singular, cmd.saturated, cmd.limited, by, ev_i, ev_f, ev_n)
+                       cmd.singular, cmd.saturated, cmd.limited, by, cmd.stopped, ev_i, ev_f,
+                       ev_n)
         return decode_events(self.names, ev_i, ev_f, ev_n[0]) if ev_n[0] else []
 
 

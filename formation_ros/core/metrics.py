@@ -14,13 +14,16 @@ from .jit import jitable, norm2
 from .virtual_robot import formation_error
 
 COUNTS = ('rejected_commands', 'singular_steps', 'no_link_steps', 'saturated_steps',
-          'limited_steps', 'filtered_steps')
-N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED, N_FILTERED = range(6)
+          'limited_steps', 'filtered_steps', 'filter_stop_steps')
+N_REJECTED, N_SINGULAR, N_NO_LINK, N_SATURATED, N_LIMITED, N_FILTERED, N_FILTER_STOP = range(7)
 # per robot, at the end (``final`` rows): |z_e|, the control effort (the integral of
 # v^2 + omega^2 of the applied command), the last time |z_e| was at or above its
 # tolerance, the peak |v|
-F_ERROR, F_EFFORT, F_UNSETTLED, F_PEAK = range(4)
-FINAL_FLOATS = 4
+F_ERROR, F_EFFORT, F_UNSETTLED, F_PEAK, F_EARLIER = range(5)
+FINAL_FLOATS = 5
+# |z_e| is also kept DEADLOCK_WINDOW before the end: a run that has not converged and whose
+# error has not moved in that time is deadlocked (robots stopped short of their slot)
+DEADLOCK_WINDOW = 5.0
 # |z_e| below which a follower counts as converged, without odometry noise [m]
 FORMATION_TOLERANCE = 0.05
 
@@ -73,12 +76,13 @@ def metrics_update(t, poses, ref, min_pair, max_range):
 
 
 @jitable
-def final_formation_errors(poses, ref, clearance, out):
-    """|z_e| (eq. 8) of every follower at the last instant, into ``out[n][F_ERROR]``."""
+def final_formation_errors(poses, ref, clearance, out, column=F_ERROR):
+    """|z_e| (eq. 8) of every follower at the last instant (or DEADLOCK_WINDOW before it:
+    ``column`` F_EARLIER), into ``out[n][column]``."""
     for n in range(len(poses)):
         if n != ref:
             ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
-            out[n][F_ERROR] = norm2(ex, ey)
+            out[n][column] = norm2(ex, ey)
 
 
 def formation_tolerances(sc):
@@ -122,6 +126,9 @@ def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None,
         last = max(final[i][F_UNSETTLED] for i in followers)
         out['converged'] = ok
         out['time_to_converge'] = (float(last + dt) if last >= 0.0 else 0.0) if ok else None
+        out['deadlocked'] = (not ok) and any(
+            final[i][F_ERROR] >= tolerances[i] and abs(final[i][F_ERROR] - final[i][F_EARLIER])
+            <= 0.1 * final[i][F_ERROR] for i in followers)
     if counts is not None:
         out.update({k: int(counts[i]) for i, k in enumerate(COUNTS)})
         out['control_effort'] = float(sum(final[i][F_EFFORT] for i in followers))

@@ -16,8 +16,8 @@ Theorem 1 gets a barrier of the same form: h_r = R_bar - margin - rho_ir, with
 d rho_ir/dt = v_i (e_i . n_ir) - v_r (e_r . n_ir) <= gamma h_r (the follower's alone).
 Each barrier is a half-line of v, so the closest admissible v to the nominal one is a clip
 to an interval: an exact QP of one variable, no solver. If the interval is empty (the
-reference closes in while another robot blocks the way), v is the interval's midpoint,
-which splits the violation; the layer says it acted either way.
+reference closes in while another robot blocks the way) the robot stands (v = 0: its own
+motion then brings it nearer no one) and says so (a 'filter_stop' episode).
 """
 
 import math
@@ -62,7 +62,8 @@ def _bearings(theta, w, lag, nx, ny):
 @jitable
 def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma,
                   dt, sent, first):
-    """(v, omega, the robot whose barrier bound v, or -1 when v passes unchanged) for
+    """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
+    v met every barrier so that it stands) for
     follower n at pose ``own``, from the robots it holds (``held[m]`` = x, y, theta, v
     heard at ``held_t[m]``, fresh within ``timeout``); ``R_bar`` > 0 adds the range
     barrier. Commands act len(sent) steps of ``dt`` late: ``sent`` holds the commands this
@@ -106,9 +107,9 @@ def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margi
             lo, hi, lo_by, hi_by = _bound(-a_lo, -br, m, lo, hi, lo_by, hi_by)
             lo, hi, lo_by, hi_by = _bound(-a_hi, -br, m, lo, hi, lo_by, hi_by)
     if lo <= v <= hi:
-        return v, w, -1
-    if lo > hi:
-        return 0.5 * (lo + hi), w, lo_by
+        return v, w, -1, False
+    if lo > hi:                     # no v meets them all: stand (it approaches no one)
+        return 0.0, w, lo_by, True
     if v < lo:
-        return lo, w, lo_by
-    return hi, w, hi_by
+        return lo, w, lo_by, False
+    return hi, w, hi_by, False

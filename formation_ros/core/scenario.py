@@ -80,16 +80,22 @@ SCENARIO_PARAMETERS = {
     'duration': Param('double', 'Length of the run [s]', 12.0, low=0.0),
     'robot_model': Param('string', "How a base moves under a command: 'unicycle' (eq. 1)",
                          'unicycle'),
-    'strategy': Param('string', "Switching strategy: 'paper' (Fig. 1 and sec. 3.4 as printed) "
-                      "or 'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
-                      "law forward; l-l robots stay checked; docs/safety.md)", 'lookahead'),
+    'strategy': Param('string', "Switching strategy: 'paper' (Fig. 1 and sec. 3.4 as printed), "
+                      "'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
+                      "law forward; l-l robots stay checked; docs/safety.md) or 'cbf' (no "
+                      "switching: VR tracking through barrier certificates, "
+                      "docs/comparison.md)", 'lookahead'),
     'safety_filter': Param('string', "The stage between a follower's nominal law and its "
-                           "saturation: 'none', 'speed_barrier' or 'auto' (the strategy's: "
-                           "none for paper, speed_barrier for lookahead)", 'auto'),
+                           "saturation: 'none', 'speed_barrier', 'cbf' (barrier certificates, "
+                           "docs/comparison.md) or 'auto' (the strategy's: none for paper, "
+                           "speed_barrier for lookahead)", 'auto'),
     'safety_margin': Param('double', 'speed_barrier: keep every body distance above 2 D + '
                            'this [m]', 0.25, low=0.0, low_open=False),
     'safety_rate': Param('double', 'speed_barrier: the barrier rate gamma, h_dot >= -gamma h '
                          '[1/s]', 4.0, low=0.0),
+    'cbf_projection': Param('double', "safety_filter 'cbf': the projection distance l_p of "
+                            'the virtual single integrator ahead of a follower [m]', 0.5,
+                            low=0.0),
     'lookahead_horizon': Param('double', 'lookahead: how long the group is rolled forward '
                                'after the l-l phase of a candidate P_x [s]', 6.0, low=0.0),
     'lookahead_dt': Param('double', 'lookahead: step of the rollout [s]', 0.02, low=0.0),
@@ -114,10 +120,10 @@ SCENARIO_PARAMETERS = {
                   low=0.0),
 }
 MODES = ('lockstep', 'realtime')
-STRATEGIES = ('paper', 'lookahead')
+STRATEGIES = ('paper', 'lookahead', 'cbf')
 ATTRACTORS = ('paper', 'robust')
 # the safety filter of safety_filter: 'auto', by strategy
-STRATEGY_FILTERS = {'paper': 'none', 'lookahead': 'speed_barrier'}
+STRATEGY_FILTERS = {'paper': 'none', 'lookahead': 'speed_barrier', 'cbf': 'cbf'}
 
 # Parameters of each robot, under its name.
 ROBOT_PARAMETERS = {
@@ -190,6 +196,7 @@ class Scenario:
     strategy: str
     safety_margin: float
     safety_rate: float
+    cbf_projection: float
     lookahead_horizon: float
     lookahead_dt: float
     attractor: str
@@ -479,6 +486,7 @@ def scenario_from_parameters(flat):
         input_timeout=val['input_timeout'], robot_model=val['robot_model'],
         safety_filter=val['safety_filter'], dt=val['dt'], strategy=val['strategy'],
         safety_margin=val['safety_margin'], safety_rate=val['safety_rate'],
+        cbf_projection=val['cbf_projection'],
         lookahead_horizon=val['lookahead_horizon'], lookahead_dt=val['lookahead_dt'],
         attractor=val['attractor'], attractor_robustness=val['attractor_robustness'],
         attractor_band=val['attractor_band'], odom_noise=tuple(val['odom_noise']),

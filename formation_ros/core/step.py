@@ -24,8 +24,10 @@ from .follower import NO_FILTER, follower_command, hold_fresh, hold_put, monitor
 from .jit import jitable
 from .kinematics import wire_heading
 from .lookahead import LOOK_SIZE
-from .metrics import (N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR,
-                      effort_update, final_formation_errors, metrics_update, settle_update)
+from .metrics import (N_FILTER_STOP, N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED,
+                      N_SATURATED, N_SINGULAR, DEADLOCK_WINDOW, F_EARLIER, effort_update,
+                      final_formation_errors,
+                      metrics_update, settle_update)
 from .reference import reference_command
 from .robot_model import model_step
 from .switching import LL, S_LD0, S_LD1, S_T0, S_TR, switching_update
@@ -35,7 +37,7 @@ from .timebase import step_time
 (P_D, P_d, P_R_BAR, P_T_R, P_GAIN0, P_GAIN1, P_LD0, P_LD1, P_MARGIN, P_SINGULAR, P_V_BOUND,
  P_OMEGA_BOUND, P_V_MAX, P_OMEGA_MAX, P_ACCEL_MAX, P_ALPHA_MAX, P_INPUT_TIMEOUT, P_DT, P_U_R0,
  P_U_R1, P_SINE_AMPLITUDE, P_SINE_PERIOD, P_SAFETY_MARGIN, P_SAFETY_RATE, P_NOISE_XY,
- P_NOISE_TH, P_ROBUST, P_BAND, P_LOOK) = range(29)
+ P_NOISE_TH, P_ROBUST, P_BAND, P_CBF_PROJECTION, P_LOOK) = range(30)
 # param_f[P_LOOK:] is the lookahead's vector (lookahead.py)
 PF_SIZE = P_LOOK + LOOK_SIZE
 # I_FROM, I_TO: run_sample advances steps I_FROM <= k < I_TO (the run: 0 to I_STEPS + 1)
@@ -78,8 +80,10 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
     timeout = param_f[P_INPUT_TIMEOUT]
     p, q, steps, every = param_i[I_P], param_i[I_Q], param_i[I_STEPS], param_i[I_RECORD_EVERY]
     attractor = (param_i[I_ATTRACTOR], param_f[P_ROBUST], param_f[P_BAND])
-    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar, dt)
+    safety = (param_f[P_SAFETY_MARGIN], param_f[P_SAFETY_RATE], R_bar, dt,
+              param_f[P_CBF_PROJECTION])
     nd = len(queue[0])
+    late = steps - int(DEADLOCK_WINDOW / dt + 0.5)
     sigma_xy, sigma_th = param_f[P_NOISE_XY], param_f[P_NOISE_TH]
     hears_all = param_i[I_FILTER] != NO_FILTER
     bounds = (param_f[P_V_BOUND], param_f[P_OMEGA_BOUND])
@@ -107,6 +111,8 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
                     traj[row][n][2] = wire_heading(pose[n][2])
                     traj_mode[row][n] = mode[n]
             ev_n[1] = row + 1
+        if k == late:
+            final_formation_errors(pose, ref, clearance, final, F_EARLIER)
         if k == steps:
             for n in range(R):
                 obs[n][0] = pose[n][0]
@@ -135,7 +141,7 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
                 hold_fresh(held_t[n], b, t, timeout)
             heard = held[n]
             T_phase = phase_f[n][S_TR] if ll else T_r
-            v, w, status, singular, saturated, limited, filtered, _ = follower_command(
+            v, w, status, singular, saturated, limited, filtered, stopped, _ = follower_command(
                 ctl[n], _pose(obs, n), has_ref, _pose(heard, ref), heard[ref][3], ll, has_leaders,
                 (_pose(heard, a), _pose(heard, b)), (heard[a][3], heard[b][3]),
                 (phase_f[n][S_LD0], phase_f[n][S_LD1]), phase_f[n][S_T0],
@@ -153,8 +159,10 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
                 counts[N_LIMITED] += 1
             if filtered >= 0:
                 counts[N_FILTERED] += 1
+            if stopped:
+                counts[N_FILTER_STOP] += 1
             monitor_update(active[n], t, n, status, singular, saturated, limited, filtered,
-                           ev_i, ev_f, ev_n)
+                           stopped, ev_i, ev_f, ev_n)
             cmd[n][0] = v
             cmd[n][1] = w
         for n in range(R):

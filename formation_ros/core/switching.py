@@ -39,8 +39,8 @@ PHASE_END_TOLERANCE = 1e-9
 # |z_e| is above STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
 STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
 # the switching strategy (scenario parameter ``strategy``)
-PAPER, LOOKAHEAD_STRATEGY = 0, 1
-STRATEGY_CODES = {'paper': PAPER, 'lookahead': LOOKAHEAD_STRATEGY}
+PAPER, LOOKAHEAD_STRATEGY, NO_SWITCHING = 0, 1, 2
+STRATEGY_CODES = {'paper': PAPER, 'lookahead': LOOKAHEAD_STRATEGY, 'cbf': NO_SWITCHING}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,9 +156,12 @@ def switching_update(t, poses, prio, by_prio, clearance, ref, D, d, R_bar, T_r, 
     beyond R_bar - D from the reference ends there (range_guard, then return_to_vr),
     and a robot that far stays in VR, which brings it back, before it may switch again; a
     robot in VR whose formation error stalls (_stalled) switches to a designed phase as if
-    it collided (stalled, then switch_to_ll).
+    it collided (stalled, then switch_to_ll). NO_SWITCHING (strategy 'cbf'): nobody
+    switches.
     State: ``mode[i]`` (VR / LL), ``leaders[i]``, ``phase_f[i]``, ``phase_i[i]`` (the phase),
     ``unresolved[i]``; events go to the buffers."""
+    if strategy == NO_SWITCHING:        # every robot tracks its VR; a safety filter guards
+        return
     R = len(by_prio)
     guard = R_bar - D                   # the lookahead's range guard (as its rollouts')
     for j in range(R):
@@ -274,7 +277,7 @@ def decode_events(names, ev_i, ev_f, count):
             out.append(Event(kind, float(ef[EF_T]), robot))
         elif kind == 'input_lost':
             out.append(Event(kind, float(ef[EF_T]), robot, other=STATUS_NAMES[other]))
-        elif kind == 'filtered' and other >= 0:
+        elif kind in ('filtered', 'filter_stop') and other >= 0:
             out.append(Event(kind, float(ef[EF_T]), robot, other=names[other]))
         else:
             out.append(Event(kind, float(ef[EF_T]), robot))

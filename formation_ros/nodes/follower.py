@@ -109,7 +109,7 @@ class FollowerNode(RobotNode):
     def publish_events(self, ns, events):
         for ev in events:
             self.event_pub.publish(make_event(ns, ev))
-            if ev.kind in ('input_lost', 'singular', 'saturated', 'filtered'):
+            if ev.kind in ('input_lost', 'singular', 'saturated', 'filtered', 'filter_stop'):
                 self.get_logger().warn(f'{ev.kind} {ev.other}'.strip(), throttle_duration_sec=1.0)
 
     def compute(self, ns, own_pose, asg):

@@ -33,7 +33,7 @@ def compute_metrics(params, trajectory, events):
         metrics_update(t, [p[k] for p in poses], 0, min_pair, max_range)
     clearance = [(0.0, 0.0)] + [params[f'{n}.clearance'] for n in names[1:]]
     noise = params.get('odom_noise', (0.0, 0.0))
-    final = [[0.0, 0.0, -1.0, 0.0] for _ in names]
+    final = [[0.0, 0.0, -1.0, 0.0, 0.0] for _ in names]
     for k, t in enumerate(trajectory['t']):
         settle_update(t, [p[k] for p in poses], 0, clearance, noise[0], noise[1], final)
     if trajectory['t']:

@@ -1,0 +1,145 @@
+"""Control barrier functions for unicycles in the manner of the Robotarium (safety filter
+'cbf'; jitable): the baseline of docs/comparison.md.
+
+Each follower's controlled point is a virtual single integrator a projection distance l_p
+ahead, p_i = q_i + l_p (cos theta_i, sin theta_i), whose velocity u maps one to one to the
+unicycle's command (v = e . u, omega = e_perp . u / l_p). For each robot j it hears, one
+pairwise barrier h_ij = |p_i - p_j|^2 - r^2, r = 2 D + margin + 2 l_p (so that the bodies,
+l_p behind the points, stay 2 D + margin apart), and dh/dt >= -gamma h: between two
+followers each takes half, 2 (p_i - p_j) . u_i >= -gamma h / 2; against the reference, which
+never yields, all of it, with the reference's heard velocity. One more barrier keeps the
+point within R_bar - margin of the reference's (Theorem 1). The filtered u is the nearest
+to the nominal one (VR or l-l, mapped to u) that meets them: a QP of two variables, solved
+exactly by active sets (below); a QP without a solution gets the safe answer, a stop.
+
+The QP: min |u - u_nom|^2 subject to a_k . u >= b_k. Its optimum is u_nom, the projection on
+one constraint's line, or the crossing of two lines, whichever is feasible and nearest.
+Starting from the constraints u_nom breaks, the constraints the candidate breaks are added
+until none is broken (at most one round per robot heard): the optimum of a subset of the
+constraints that meets them all is the optimum of all. quadprog (Goldfarb-Idnani), a
+well-kept dense QP solver, checks this in the tests; it cannot be called from the compiled
+engine, and a two-variable QP needs no iteration.
+"""
+
+import math
+
+from .jit import jitable, norm2
+
+# the QP's answer: the nominal command, a filtered one, or none (stop)
+QP_NOMINAL, QP_FILTERED, QP_INFEASIBLE = 0, 1, 2
+FEASIBLE_TOL = 1e-9
+
+
+@jitable(inline=True)
+def projected_point(pose, l_p):
+    """The virtual single integrator l_p ahead of a unicycle."""
+    return (pose[0] + l_p * math.cos(pose[2]), pose[1] + l_p * math.sin(pose[2]))
+
+
+@jitable
+def _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+    """Constraint k (a robot's index; len(held) for the range) of follower n at its point p:
+    (a_x, a_y, b) of a . u >= b."""
+    R = len(held)
+    m = ref if k == R else k
+    th = held[m][2]
+    pm = projected_point((held[m][0], held[m][1], th), l_p)
+    dx, dy = p[0] - pm[0], p[1] - pm[1]
+    vm = held[m][3]
+    um = (vm * math.cos(th), vm * math.sin(th))        # its point's velocity, omega unheard
+    if k == R:                   # h = (R_bar - margin)^2 - |p - p_r|^2
+        h = (R_bar - margin) ** 2 - (dx * dx + dy * dy)
+        return (-2.0 * dx, -2.0 * dy, -gamma * h - 2.0 * (dx * um[0] + dy * um[1]))
+    r = 2.0 * D + margin + 2.0 * l_p
+    h = dx * dx + dy * dy - r * r
+    if m == ref:
+        return (2.0 * dx, 2.0 * dy, -gamma * h + 2.0 * (dx * um[0] + dy * um[1]))
+    return (2.0 * dx, 2.0 * dy, -0.5 * gamma * h)
+
+
+@jitable(inline=True)
+def _broken(u, row):
+    return row[0] * u[0] + row[1] * u[1] < row[2] - FEASIBLE_TOL * (1.0 + abs(row[2]))
+
+
+@jitable
+def _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+    """Does u meet every constraint of ``mask``?"""
+    for k in range(len(held) + 1):
+        if (mask >> k) & 1 and _broken(u, _row(k, n, p, ref, held, D, R_bar, margin, gamma,
+                                             l_p)):
+            return False
+    return True
+
+
+@jitable
+def _solve(u0, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+    """The QP over the constraints of ``mask``: (found, u)."""
+    best, bu, found = math.inf, (0.0, 0.0), False
+    K = len(held) + 1
+    for k in range(K):
+        if not (mask >> k) & 1:
+            continue
+        a = _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+        aa = a[0] * a[0] + a[1] * a[1]
+        if aa == 0.0:
+            continue
+        s = (a[2] - a[0] * u0[0] - a[1] * u0[1]) / aa
+        if s > 0.0:                 # the projection on constraint k's line
+            u = (u0[0] + s * a[0], u0[1] + s * a[1])
+            cost = norm2(u[0] - u0[0], u[1] - u0[1])
+            if cost < best and _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+                best, bu, found = cost, u, True
+        for j in range(k + 1, K):   # the crossing of the lines of k and j
+            if not (mask >> j) & 1:
+                continue
+            c = _row(j, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+            det = a[0] * c[1] - a[1] * c[0]
+            if abs(det) < 1e-12 * (1.0 + aa):
+                continue
+            u = ((a[2] * c[1] - a[1] * c[2]) / det, (a[0] * c[2] - a[2] * c[0]) / det)
+            cost = norm2(u[0] - u0[0], u[1] - u0[1])
+            if cost < best and _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+                best, bu, found = cost, u, True
+    return found, bu
+
+
+@jitable
+def cbf_filter(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma, l_p):
+    """(v, omega, by, answer): follower n's nominal (v, omega) through the barriers of the
+    module docstring, from the robots it holds fresh (``held``: x, y, theta, v); ``by`` the
+    robot whose barrier was the first broken (-1: none), ``answer`` QP_NOMINAL,
+    QP_FILTERED or QP_INFEASIBLE (then the command is a stop)."""
+    c, s = math.cos(own[2]), math.sin(own[2])
+    p = projected_point(own, l_p)
+    u0 = (v * c - l_p * w * s, v * s + l_p * w * c)
+    R = len(held)
+    # the constraints of the robots this follower holds fresh, as a bit mask (<= 62 robots)
+    heard = 0
+    for m in range(R):
+        if m != n and now - held_t[m] <= timeout + 1e-12:
+            heard |= 1 << m
+    if (heard >> ref) & 1 and R_bar > 0.0:
+        heard |= 1 << R
+    mask, by = 0, -1
+    for k in range(R + 1):
+        if (heard >> k) & 1 and _broken(u0, _row(k, n, p, ref, held, D, R_bar, margin, gamma,
+                                                l_p)):
+            mask |= 1 << k
+            if by < 0:
+                by = ref if k == R else k
+    if mask == 0:
+        return v, w, -1, QP_NOMINAL
+    for _ in range(R + 1):
+        found, u = _solve(u0, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+        if not found:
+            return 0.0, 0.0, by, QP_INFEASIBLE
+        more = 0
+        for k in range(R + 1):
+            if (heard >> k) & 1 and not (mask >> k) & 1 and _broken(
+                    u, _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p)):
+                more |= 1 << k
+        if more == 0:
+            return c * u[0] + s * u[1], (-s * u[0] + c * u[1]) / l_p, by, QP_FILTERED
+        mask |= more
+    return 0.0, 0.0, by, QP_INFEASIBLE
