@@ -143,7 +143,8 @@ def study_figure(results, out):
     a1.set_ylabel('runs')
     a1.set_yscale('log')
     a2.set_xlabel('in formation from [s] (runs that converge)')
-    a2.set_yscale('log')
+    if any(x['time_to_converge'] for r in results for x in r['rows']):
+        a2.set_yscale('log')
     a1.legend(fontsize=7)
     a2.legend(fontsize=7)
     fig.suptitle(f"{s0['scenario']}: {s0['samples']} starts (seed {s0['seed']}), "

@@ -230,9 +230,10 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
     [('strategy', 'cbf')],
 ], ids=['lookahead', 'lookahead-disturbed', 'cbf'])
 def test_lookahead_graph_equals_the_offline_runner(over):
-    """The designed strategy (and the CBF baseline) in the node graph (the supervisor designs P_x and T_r by its
-    rollouts in Python, each follower filters its command with what reaches it, the sim adds
-    the odometry noise and holds the commands back) against the runner, in lockstep."""
+    """The designed strategy (and the CBF baseline) in the node graph (the supervisor
+    designs P_x and T_r by its rollouts in Python, each follower filters its command with
+    what reaches it, the sim adds the odometry noise and holds the commands back) against
+    the runner, in lockstep."""
     path = config_path('paper_outside')
     over = over + [('dt', 0.002), ('duration', 3.0)]
     sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=300)
