@@ -82,8 +82,7 @@ def run_study(path, out, jobs=None, scheduler=None, only=None):
                     us_per_step=1e6 * wall * summary['workers'] / steps)
                 write_batch(rows, summary, folder)
                 print(f'[{condition}, {strategy}] ' + format_summary(summary), flush=True)
-                results.append({'summary': summary, 'folder': folder, 'rows': [
-                    {k: r[k] for k in ('min_distance', 'time_to_converge')} for r in rows]})
+                results.append(study_result(summary, folder, rows))
         study_figure([r for r in results if r['summary']['scenario'] == scenario], out)
     with open(os.path.join(out, 'study.json'), 'w', encoding='utf-8') as f:
         json.dump({'study': st, 'summaries': [r['summary'] for r in results]}, f, indent=1)
@@ -102,6 +101,11 @@ def load_batch(folder):
     except (OSError, ValueError, KeyError) as exc:
         raise ScenarioError(f'{folder}: no batch to reuse ({exc}); run it (drop --only)') \
             from None
+    return study_result(summary, folder, rows)
+
+
+def study_result(summary, folder, rows):
+    """A batch of the study: its summary, folder and what the figures need of its rows."""
     return {'summary': summary, 'folder': folder, 'rows': [
         {k: r[k] for k in ('min_distance', 'time_to_converge')} for r in rows]}
 

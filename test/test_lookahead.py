@@ -35,7 +35,7 @@ def design(sc, poses=POSES, t=T0):
                               [[-1, -1] for _ in range(R)],
                               [[0.0] * SW_FLOATS for _ in range(R)], clearances(sc), 0,
                               sc.D, sc.d, sc.R_bar, sc.T_r, sc.target_margin,
-                              L.lookahead_numbers(sc, sc.path.code), roll)
+                              L.lookahead_numbers(sc), roll)
 
 
 def test_the_design_goes_around_follower1_inside_the_accessible_area():
@@ -71,7 +71,7 @@ def test_the_paper_design_of_the_same_collision_is_the_one_that_cycles():
     kept, _, _ = L.rollout(2, 2, 0, 1, paper_px, sc.T_r, T0, POSES, prio, [0, 1, 2],
                            [VR] * R, [[-1, -1]] * R, [[0.0] * SW_FLOATS] * R,
                            clearances(sc), 0, sc.D, sc.d, sc.R_bar, sc.T_r,
-                           sc.target_margin, L.lookahead_numbers(sc, sc.path.code), roll)
+                           sc.target_margin, L.lookahead_numbers(sc), roll)
     assert not kept
 
 

@@ -23,6 +23,7 @@ engine, and a two-variable QP needs no iteration.
 
 import math
 
+from .hold import hold_fresh
 from .jit import jitable, norm2
 
 # the QP's answer: the nominal command, a filtered one, or none (stop)
@@ -117,7 +118,7 @@ def cbf_filter(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, 
     # the constraints of the robots this follower holds fresh, as a bit mask (<= 62 robots)
     heard = 0
     for m in range(R):
-        if m != n and now - held_t[m] <= timeout + 1e-12:
+        if m != n and hold_fresh(held_t, m, now, timeout):
             heard |= 1 << m
     if (heard >> ref) & 1 and R_bar > 0.0:
         heard |= 1 << R

@@ -118,7 +118,7 @@ def parameters(sc, record_every):
     """(param_f, param_i, order = (priorities, robots by priority), clearance) of a Scenario
     for run_samples."""
     param_f = np.zeros(step.PF_SIZE)
-    param_f[step.P_LOOK:] = lookahead_numbers(sc, sc.path.code)
+    param_f[step.P_LOOK:] = lookahead_numbers(sc)
     u_r = sc.path.u_r
     for index, value in ((step.P_D, sc.D), (step.P_d, sc.d), (step.P_R_BAR, sc.R_bar),
                          (step.P_T_R, sc.T_r), (step.P_GAIN0, sc.gain[0]),

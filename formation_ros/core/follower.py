@@ -15,6 +15,7 @@ import math
 import typing
 
 from .cbf import QP_INFEASIBLE, cbf_filter
+from .hold import hold_fresh, hold_put
 from .events import (K_FILTER_STOP, K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED,
                      K_SATURATED, K_SINGULAR, STATUS_NAMES, emit, new_buffers)
 from .jit import jitable
@@ -176,22 +177,6 @@ def monitor_update(active, t, robot, status, singular, saturated, limited, filte
     active[3] = 1 if singular else 0
     active[4] = 1 if acted else 0
     active[5] = 1 if stopped else 0
-
-
-@jitable(inline=True)
-def hold_put(held_t, held, m, t, pose, v):
-    """Keep robot m's state (pose, v) heard at time t."""
-    held_t[m] = t
-    held[m][0] = pose[0]
-    held[m][1] = pose[1]
-    held[m][2] = pose[2]
-    held[m][3] = v
-
-
-@jitable(inline=True)
-def hold_fresh(held_t, m, now, timeout):
-    """Is robot m's last state at most ``timeout`` old (twist_mux-style hold)?"""
-    return now - held_t[m] <= timeout + 1e-12
 
 
 class FollowerController:

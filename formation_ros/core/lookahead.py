@@ -62,7 +62,7 @@ ROLL_FLOATS = 15
 LOOK_SIZE = 18
 
 
-def lookahead_numbers(sc, path_code):
+def lookahead_numbers(sc):
     """The ``look`` vector of a Scenario (lookahead_design's numbers)."""
     v_cap = min(sc.v_bound, sc.v_max) if sc.v_max > 0.0 else sc.v_bound
     w_cap = min(sc.omega_bound, sc.omega_max) if sc.omega_max > 0.0 else sc.omega_bound
@@ -70,7 +70,7 @@ def lookahead_numbers(sc, path_code):
             sc.path.u_r[0], sc.path.u_r[1], sc.path.sine_amplitude, sc.path.sine_period,
             sc.gain[0], sc.gain[1], sc.singular_threshold,
             float(ATTRACTOR_CODES[sc.attractor]), sc.attractor_robustness, sc.attractor_band,
-            float(path_code), float(sc.p), float(sc.q)]
+            float(sc.path.code), float(sc.p), float(sc.q)]
 
 
 @jitable

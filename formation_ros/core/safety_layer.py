@@ -22,6 +22,7 @@ motion then brings it nearer no one) and says so (a 'filter_stop' episode).
 
 import math
 
+from .hold import hold_fresh
 from .jit import jitable, norm2
 
 # a bearing this close to perpendicular gives no bound on v (the robot cannot change rho)
@@ -84,7 +85,7 @@ def speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margi
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(held)):
-        if m == n or not now - held_t[m] <= timeout + 1e-12:
+        if m == n or not hold_fresh(held_t, m, now, timeout):
             continue
         vm, tm = held[m][3], held[m][2]
         dx = x - held[m][0] - vm * math.cos(tm) * ahead

@@ -20,7 +20,8 @@ trajectory ``traj_t`` (K,), ``traj`` (K, R, 3), ``traj_mode`` (K, R).
 
 from .collision import heard_by, robot_distance
 from .disturbance import delayed_command, observed_pose
-from .follower import NO_FILTER, follower_command, hold_fresh, hold_put, monitor_update, ST_OK
+from .follower import NO_FILTER, ST_OK, follower_command, monitor_update
+from .hold import hold_fresh, hold_put
 from .jit import jitable
 from .kinematics import wire_heading
 from .lookahead import LOOK_SIZE
@@ -49,6 +50,17 @@ PI_SIZE = 13
 @jitable(inline=True)
 def _pose(a, n):
     return (a[n][0], a[n][1], a[n][2])
+
+
+@jitable(inline=True)
+def _observe(obs, pose, sigma_xy, sigma_theta, seed, k):
+    """Every pose as odometry reports it at step k (noise, then the heading through a
+    quaternion), into ``obs``."""
+    for n in range(len(pose)):
+        seen = observed_pose(_pose(pose, n), sigma_xy, sigma_theta, seed, k, n)
+        obs[n][0] = seen[0]
+        obs[n][1] = seen[1]
+        obs[n][2] = wire_heading(seen[2])
 
 
 @jitable(inline=True)
@@ -89,11 +101,7 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
     bounds = (param_f[P_V_BOUND], param_f[P_OMEGA_BOUND])
     for k in range(param_i[I_FROM], min(param_i[I_TO], steps + 1)):
         t = step_time(k, dt)
-        for n in range(R):
-            seen = observed_pose(_pose(pose, n), sigma_xy, sigma_th, seed, k, n)
-            obs[n][0] = seen[0]
-            obs[n][1] = seen[1]
-            obs[n][2] = wire_heading(seen[2])
+        _observe(obs, pose, sigma_xy, sigma_th, seed, k)
         switching_update(t, obs, prio, by_prio, clearance, ref, D, d, R_bar, T_r,
                          param_i[I_DESIGN], l_fixed, param_f[P_MARGIN], param_i[I_STRATEGY],
                          look, roll, mode, leaders, phase_f, phase_i, unresolved, ev_i, ev_f,
@@ -114,10 +122,7 @@ def run_sample(param_f, param_i, order, clearance, pose, trig, applied, obs, cmd
         if k == late:
             final_formation_errors(pose, ref, clearance, final, F_EARLIER)
         if k == steps:
-            for n in range(R):
-                obs[n][0] = pose[n][0]
-                obs[n][1] = pose[n][1]
-                obs[n][2] = wire_heading(pose[n][2])
+            _observe(obs, pose, 0.0, 0.0, seed, k)      # the true poses, as odometry reads
             final_formation_errors(obs, ref, clearance, final)
             break
         u = reference_command(param_i[I_PATH], u_r, param_f[P_SINE_AMPLITUDE],

@@ -328,7 +328,7 @@ class SwitchingLogic:
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.by_prio}
         self.strategy = STRATEGY_CODES[sc.strategy]
-        self.look = lookahead_numbers(sc, sc.path.code)
+        self.look = lookahead_numbers(sc)
         self.roll = [[0.0] * ROLL_FLOATS for _ in range(R)]
 
     def update(self, t, poses):

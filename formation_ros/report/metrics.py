@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from ..core.metrics import (final_formation_errors, formation_tolerance, metrics_update,
-                            new_accumulators, settle_update, summarize)
+from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, final_formation_errors,
+                            formation_tolerance, metrics_update, new_accumulators,
+                            settle_update, summarize)
 
 
 def as_arrays(trajectory):
@@ -33,7 +34,9 @@ def compute_metrics(params, trajectory, events):
         metrics_update(t, [p[k] for p in poses], 0, min_pair, max_range)
     clearance = [(0.0, 0.0)] + [params[f'{n}.clearance'] for n in names[1:]]
     noise = params.get('odom_noise', (0.0, 0.0))
-    final = [[0.0, 0.0, -1.0, 0.0, 0.0] for _ in names]
+    final = [[0.0] * FINAL_FLOATS for _ in names]
+    for row in final:
+        row[F_UNSETTLED] = -1.0                 # never out of formation (yet)
     for k, t in enumerate(trajectory['t']):
         settle_update(t, [p[k] for p in poses], 0, clearance, noise[0], noise[1], final)
     if trajectory['t']:
