@@ -1,6 +1,6 @@
 """The CBF baseline (core/cbf.py): its QP against quadprog, no contact under adversarial
-nominal commands, the nominal command unchanged without a conflict, a stop when the QP has
-no solution."""
+nominal commands (within the command bounds), the nominal command unchanged without a
+conflict, a stop when the QP has no solution."""
 
 import math
 import random
@@ -8,19 +8,20 @@ import random
 import numpy as np
 import pytest
 
-from formation_ros.core.cbf import (QP_FILTERED, QP_INFEASIBLE, QP_NOMINAL, _row,
+from formation_ros.core.cbf import (BOX_ROWS, QP_FILTERED, QP_INFEASIBLE, QP_NOMINAL, _row,
                                     cbf_filter, projected_point)
 from formation_ros.core.kinematics import rk4_step
 
 D, MARGIN, GAMMA, R_BAR, L_P = 2.25, 0.25, 4.0, 60.0, 0.5
 DT = 1e-3
+GAINS = (D, R_BAR, MARGIN, GAMMA, L_P)
+WIDE = (-200.0, 200.0, -100.0, 100.0)       # the default saturation bounds
 
 
-def filt(v, w, n, poses, speeds, ref=0, fresh=None):
+def filt(v, w, n, poses, speeds, ref=0, fresh=None, box=WIDE):
     held = [[p[0], p[1], p[2], s] for p, s in zip(poses, speeds)]
     held_t = [0.0 if fresh is None or fresh[m] else -10.0 for m in range(len(poses))]
-    return cbf_filter(v, w, n, poses[n], ref, held_t, held, 0.0, 1.0, D, R_BAR, MARGIN,
-                      GAMMA, L_P)
+    return cbf_filter(v, w, n, poses[n], speeds[n], ref, held_t, held, 0.0, 1.0, GAINS, box)
 
 
 def test_without_a_conflict_the_nominal_command_passes_unchanged():
@@ -28,9 +29,20 @@ def test_without_a_conflict_the_nominal_command_passes_unchanged():
     assert filt(3.0, 0.4, 1, poses, [5.0, 0.0, 1.0]) == (3.0, 0.4, -1, QP_NOMINAL)
 
 
+def test_a_pair_moving_together_is_not_held_back():
+    """Follower 1 drives 8 m behind follower 2 at the same 5 m/s: the reciprocal split
+    leaves it alone, where treating follower 2 as standing would slow it (2 dp . u >=
+    -gamma h / 2 allows only 3.9 m/s towards it here)."""
+    poses = [(30.0, 0.0, math.pi / 2), (0.0, 0.0, math.pi / 2), (0.0, 8.0, math.pi / 2)]
+    assert filt(5.0, 0.0, 1, poses, [5.0, 5.0, 5.0]) == (5.0, 0.0, -1, QP_NOMINAL)
+    poses[2] = (0.0, 6.5, math.pi / 2)         # closer, and follower 2 stands
+    v, w, by, answer = filt(5.0, 0.0, 1, poses, [5.0, 5.0, 0.0])
+    assert answer == QP_FILTERED and by == 2 and v < 5.0
+
+
 def test_the_qp_is_quadprogs():
-    """On random crowded scenes the filtered single-integrator velocity is quadprog's
-    optimum of min |u - u_nom|^2, A u >= b, to 1e-9."""
+    """On random crowded scenes the filtered velocity u = (v, l_p omega) is quadprog's
+    optimum of min |u - u_nom|^2, A u >= b (the barriers and the command box), to 1e-9."""
     quadprog = pytest.importorskip('quadprog')
     rng = random.Random(4)
     checked = 0
@@ -39,23 +51,24 @@ def test_the_qp_is_quadprogs():
         speeds = [rng.uniform(0, 6) for _ in poses]
         v, w = rng.uniform(-20, 20), rng.uniform(-10, 10)
         n = 1 + rng.randrange(4)
-        v2, w2, _, answer = filt(v, w, n, poses, speeds)
+        box = WIDE if rng.random() < 0.5 else (-8.0, 12.0, -6.0, 5.0)
+        v2, w2, _, answer = filt(v, w, n, poses, speeds, box=box)
         if answer != QP_FILTERED:
             continue
         th = poses[n][2]
         c, s = math.cos(th), math.sin(th)
-        u0 = np.array([v * c - L_P * w * s, v * s + L_P * w * c])
-        p = projected_point(poses[n], L_P)
+        u0 = np.array([v, L_P * w])
+        at = (projected_point(poses[n], L_P), (speeds[n] * c, speeds[n] * s), c, s)
         held = [[q[0], q[1], q[2], sp] for q, sp in zip(poses, speeds)]
-        rows = [_row(k, n, p, 0, held, D, R_BAR, MARGIN, GAMMA, L_P)
-                for k in list(range(5)) + [5] if k != n]
+        rows = [_row(k, n, at, 0, held, GAINS, box)
+                for k in range(5 + 1 + BOX_ROWS) if k != n]
         A = np.array([r[:2] for r in rows])
         b = np.array([r[2] for r in rows])
         try:
             u = quadprog.solve_qp(np.eye(2), u0, A.T, b)[0]
         except ValueError:          # quadprog: the constraints are inconsistent
             continue
-        got = np.array([c * v2 - L_P * w2 * s, s * v2 + L_P * w2 * c])
+        got = np.array([v2, L_P * w2])
         assert got == pytest.approx(u, abs=1e-9 * (1 + np.abs(u).max()))
         checked += 1
     assert checked > 50
@@ -69,7 +82,7 @@ def test_a_qp_without_a_solution_stops_the_robot():
     assert answer == QP_INFEASIBLE and (v, w) == (0.0, 0.0) and by >= 0
 
 
-def closest_approach(seed, barrier=True, steps=2000):
+def closest_approach(seed, barrier=True, steps=2000, bounds=(200.0, 100.0)):
     rng = random.Random(seed)
     poses = []
     r_s = 2 * D + MARGIN + 2 * L_P
@@ -89,9 +102,10 @@ def closest_approach(seed, barrier=True, steps=2000):
             err = math.atan2(ty - poses[n][1], tx - poses[n][0]) - poses[n][2]
             err = math.atan2(math.sin(err), math.cos(err))
             v, w = 30.0 * math.copysign(1.0, math.cos(err)), 20.0 * err + rng.uniform(-30, 30)
+            vb, wb = bounds
             if barrier:
-                v, w, _, _ = filt(v, w, n, poses, applied)
-            cmds.append((max(-200.0, min(200.0, v)), max(-100.0, min(100.0, w))))
+                v, w, _, _ = filt(v, w, n, poses, applied, box=(-vb, vb, -wb, wb))
+            cmds.append((max(-vb, min(vb, v)), max(-wb, min(wb, w))))
         poses = [rk4_step(p, u, DT) for p, u in zip(poses, cmds)]
         applied = [u[0] for u in cmds]
         worst = min(worst, min(math.dist(poses[a][:2], poses[b][:2])
@@ -99,6 +113,15 @@ def closest_approach(seed, barrier=True, steps=2000):
     return worst
 
 
-def test_no_two_bodies_within_2D_under_adversarial_commands():
-    assert min(closest_approach(seed) for seed in range(10)) > 2 * D
-    assert sum(closest_approach(seed, barrier=False) <= 2 * D for seed in range(10)) >= 8
+@pytest.mark.parametrize('bounds', [(200.0, 100.0), (12.0, 3.0)])
+def test_no_two_bodies_within_2D_under_adversarial_commands(bounds):
+    """Also when the bounds clip the commands: the QP answers within them."""
+    assert min(closest_approach(seed, bounds=bounds) for seed in range(10)) > 2 * D
+    assert sum(closest_approach(seed, barrier=False, bounds=bounds) <= 2 * D
+               for seed in range(10)) >= 8
+
+
+def test_the_box_alone_is_a_clip_and_no_intervention():
+    poses = [(0.0, 30.0, math.pi / 2), (0.0, 0.0, math.pi / 2), (20.0, 0.0, 0.0)]
+    assert filt(30.0, -9.0, 1, poses, [5.0, 0.0, 1.0], box=(-8.0, 12.0, -6.0, 5.0)) == \
+        (12.0, -6.0, -1, QP_NOMINAL)

@@ -5,13 +5,21 @@ Each follower's controlled point is a virtual single integrator a projection dis
 ahead, p_i = q_i + l_p (cos theta_i, sin theta_i), whose velocity u maps one to one to the
 unicycle's command (v = e . u, omega = e_perp . u / l_p). For each robot j it hears, one
 pairwise barrier h_ij = |p_i - p_j|^2 - r^2, r = 2 D + margin + 2 l_p (so that the bodies,
-l_p behind the points, stay 2 D + margin apart), and dh/dt >= -gamma h: between two
-followers each takes half, 2 (p_i - p_j) . u_i >= -gamma h / 2; against the reference, which
-never yields, all of it, with the reference's heard velocity. One more barrier keeps the
+l_p behind the points, stay 2 D + margin apart), and dh/dt >= -gamma h. Between two
+followers each takes half, reciprocally: 2 (p_i - p_j) . (u_i - u_ij) >= -gamma h / 2 with
+u_ij the mean of the two points' heard velocities, the same for both, so the two halves add
+up to the pair's condition while a pair moving together is not held back (the plain split
+of Wang, Ames and Egerstedt, 2 (p_i - p_j) . u_i >= -gamma h / 2, treats the other as
+standing: docs/comparison.md measures what it costs). Against the reference, which never
+yields, all of it, with the reference's heard velocity. One more barrier keeps the
 point within R_bar - margin of the reference's (Theorem 1). The filtered u is the nearest
 to the nominal one (VR or l-l, mapped to u) that meets them: a QP of two variables, solved
 exactly by active sets (below); a QP without a solution gets the safe answer, a stop.
 
+The QP is posed in the robot's frame, u = (v, l_p omega), where the unicycle's bounds are a
+box: |v| and |omega| within the saturation bounds and the actuator limits (speed, and the
+rate from the last command: limits.command_box), so the command it answers is the one the
+base applies and the barriers hold for it (clipping after the filter would break them).
 The QP: min |u - u_nom|^2 subject to a_k . u >= b_k. Its optimum is u_nom, the projection on
 one constraint's line, or the crossing of two lines, whichever is feasible and nearest.
 Starting from the constraints u_nom breaks, the constraints the candidate breaks are added
@@ -29,6 +37,7 @@ from .jit import jitable, norm2
 # the QP's answer: the nominal command, a filtered one, or none (stop)
 QP_NOMINAL, QP_FILTERED, QP_INFEASIBLE = 0, 1, 2
 FEASIBLE_TOL = 1e-9
+BOX_ROWS = 4            # v >= lo, -v >= -hi, l_p omega >= l_p lo, -l_p omega >= -l_p hi
 
 
 @jitable(inline=True)
@@ -38,10 +47,23 @@ def projected_point(pose, l_p):
 
 
 @jitable
-def _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p):
-    """Constraint k (a robot's index; len(held) for the range) of follower n at its point p:
-    (a_x, a_y, b) of a . u >= b."""
+def _row(k, n, at, ref, held, gains, box):
+    """Constraint k of follower n, (a_1, a_2, b) of a . u >= b with u = (v, l_p omega):
+    k < len(held) the barrier of robot k, len(held) the range, then the box's BOX_ROWS.
+    ``at`` = (its point, its heard point velocity, cos theta, sin theta); ``gains`` = (D,
+    R_bar, margin, gamma, l_p); ``box`` = (v_lo, v_hi, omega_lo, omega_hi)."""
     R = len(held)
+    if k > R:
+        j = k - R - 1
+        if j == 0:
+            return (1.0, 0.0, box[0])
+        if j == 1:
+            return (-1.0, 0.0, -box[1])
+        if j == 2:
+            return (0.0, 1.0, gains[4] * box[2])
+        return (0.0, -1.0, -gains[4] * box[3])
+    D, R_bar, margin, gamma, l_p = gains
+    p, own_u, c, s = at
     m = ref if k == R else k
     th = held[m][2]
     pm = projected_point((held[m][0], held[m][1], th), l_p)
@@ -50,12 +72,16 @@ def _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p):
     um = (vm * math.cos(th), vm * math.sin(th))        # its point's velocity, omega unheard
     if k == R:                   # h = (R_bar - margin)^2 - |p - p_r|^2
         h = (R_bar - margin) ** 2 - (dx * dx + dy * dy)
-        return (-2.0 * dx, -2.0 * dy, -gamma * h - 2.0 * (dx * um[0] + dy * um[1]))
-    r = 2.0 * D + margin + 2.0 * l_p
-    h = dx * dx + dy * dy - r * r
-    if m == ref:
-        return (2.0 * dx, 2.0 * dy, -gamma * h + 2.0 * (dx * um[0] + dy * um[1]))
-    return (2.0 * dx, 2.0 * dy, -0.5 * gamma * h)
+        ax, ay, b = -2.0 * dx, -2.0 * dy, -gamma * h - 2.0 * (dx * um[0] + dy * um[1])
+    else:
+        r = 2.0 * D + margin + 2.0 * l_p
+        h = dx * dx + dy * dy - r * r
+        ax, ay = 2.0 * dx, 2.0 * dy
+        if m == ref:
+            b = -gamma * h + 2.0 * (dx * um[0] + dy * um[1])
+        else:
+            b = -0.5 * gamma * h + dx * (um[0] + own_u[0]) + dy * (um[1] + own_u[1])
+    return (ax * c + ay * s, -ax * s + ay * c, b)     # a in the robot's frame
 
 
 @jitable(inline=True)
@@ -64,24 +90,23 @@ def _broken(u, row):
 
 
 @jitable
-def _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+def _meets(u, mask, n, at, ref, held, gains, box):
     """Does u meet every constraint of ``mask``?"""
-    for k in range(len(held) + 1):
-        if (mask >> k) & 1 and _broken(u, _row(k, n, p, ref, held, D, R_bar, margin, gamma,
-                                             l_p)):
+    for k in range(len(held) + 1 + BOX_ROWS):
+        if (mask >> k) & 1 and _broken(u, _row(k, n, at, ref, held, gains, box)):
             return False
     return True
 
 
 @jitable
-def _solve(u0, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+def _solve(u0, mask, n, at, ref, held, gains, box):
     """The QP over the constraints of ``mask``: (found, u)."""
     best, bu, found = math.inf, (0.0, 0.0), False
-    K = len(held) + 1
+    K = len(held) + 1 + BOX_ROWS
     for k in range(K):
         if not (mask >> k) & 1:
             continue
-        a = _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+        a = _row(k, n, at, ref, held, gains, box)
         aa = a[0] * a[0] + a[1] * a[1]
         if aa == 0.0:
             continue
@@ -89,58 +114,75 @@ def _solve(u0, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
         if s > 0.0:                 # the projection on constraint k's line
             u = (u0[0] + s * a[0], u0[1] + s * a[1])
             cost = norm2(u[0] - u0[0], u[1] - u0[1])
-            if cost < best and _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+            if cost < best and _meets(u, mask, n, at, ref, held, gains, box):
                 best, bu, found = cost, u, True
         for j in range(k + 1, K):   # the crossing of the lines of k and j
             if not (mask >> j) & 1:
                 continue
-            c = _row(j, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+            c = _row(j, n, at, ref, held, gains, box)
             det = a[0] * c[1] - a[1] * c[0]
             if abs(det) < 1e-12 * (1.0 + aa):
                 continue
             u = ((a[2] * c[1] - a[1] * c[2]) / det, (a[0] * c[2] - a[2] * c[0]) / det)
             cost = norm2(u[0] - u0[0], u[1] - u0[1])
-            if cost < best and _meets(u, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p):
+            if cost < best and _meets(u, mask, n, at, ref, held, gains, box):
                 best, bu, found = cost, u, True
     return found, bu
 
 
 @jitable
-def cbf_filter(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, gamma, l_p):
+def _first_barrier(mask, R, ref):
+    """The robot of the first barrier in ``mask`` (the range's: the reference), -1: none."""
+    for k in range(R + 1):
+        if (mask >> k) & 1:
+            return ref if k == R else k
+    return -1
+
+
+@jitable
+def cbf_filter(v, w, n, own, own_v, ref, held_t, held, now, timeout, gains, box):
     """(v, omega, by, answer): follower n's nominal (v, omega) through the barriers of the
-    module docstring, from the robots it holds fresh (``held``: x, y, theta, v); ``by`` the
-    robot whose barrier was the first broken (-1: none), ``answer`` QP_NOMINAL,
-    QP_FILTERED or QP_INFEASIBLE (then the command is a stop)."""
+    module docstring, from the robots it holds fresh (``held``: x, y, theta, v) and its own
+    speed as the others hear it (``own_v``: its last command), within ``box`` (v_lo, v_hi,
+    omega_lo, omega_hi: limits.command_box); ``gains`` = (D, R_bar, margin, gamma, l_p);
+    ``by`` the robot of the first barrier (in robot order) the answer had to meet (-1:
+    none, or the box alone),
+    ``answer`` QP_NOMINAL, QP_FILTERED or QP_INFEASIBLE (then the command is a stop)."""
     c, s = math.cos(own[2]), math.sin(own[2])
-    p = projected_point(own, l_p)
-    u0 = (v * c - l_p * w * s, v * s + l_p * w * c)
+    l_p = gains[4]
+    at = (projected_point(own, l_p), (own_v * c, own_v * s), c, s)
+    u0 = (v, l_p * w)
     R = len(held)
-    # the constraints of the robots this follower holds fresh, as a bit mask (<= 62 robots)
+    # the constraints of the robots this follower holds fresh and the box, as a bit mask
+    # (<= 58 robots)
     heard = 0
     for m in range(R):
         if m != n and hold_fresh(held_t, m, now, timeout):
             heard |= 1 << m
-    if (heard >> ref) & 1 and R_bar > 0.0:
+    if (heard >> ref) & 1 and gains[1] > 0.0:
         heard |= 1 << R
-    mask, by = 0, -1
-    for k in range(R + 1):
-        if (heard >> k) & 1 and _broken(u0, _row(k, n, p, ref, held, D, R_bar, margin, gamma,
-                                                l_p)):
+    for k in range(R + 1, R + 1 + BOX_ROWS):
+        heard |= 1 << k
+    mask = 0
+    for k in range(R + 1 + BOX_ROWS):
+        if (heard >> k) & 1 and _broken(u0, _row(k, n, at, ref, held, gains, box)):
             mask |= 1 << k
-            if by < 0:
-                by = ref if k == R else k
     if mask == 0:
         return v, w, -1, QP_NOMINAL
-    for _ in range(R + 1):
-        found, u = _solve(u0, mask, n, p, ref, held, D, R_bar, margin, gamma, l_p)
+    for _ in range(R + 2 + BOX_ROWS):
+        by = _first_barrier(mask, R, ref)
+        found, u = _solve(u0, mask, n, at, ref, held, gains, box)
         if not found:
             return 0.0, 0.0, by, QP_INFEASIBLE
         more = 0
-        for k in range(R + 1):
+        for k in range(R + 1 + BOX_ROWS):
             if (heard >> k) & 1 and not (mask >> k) & 1 and _broken(
-                    u, _row(k, n, p, ref, held, D, R_bar, margin, gamma, l_p)):
+                    u, _row(k, n, at, ref, held, gains, box)):
                 more |= 1 << k
         if more == 0:
-            return c * u[0] + s * u[1], (-s * u[0] + c * u[1]) / l_p, by, QP_FILTERED
+            if by < 0:      # the box alone: the clip that saturation and the limits make
+                return max(box[0], min(box[1], v)), max(box[2], min(box[3], w)), -1, \
+                    QP_NOMINAL
+            return u[0], u[1] / l_p, by, QP_FILTERED
         mask |= more
-    return 0.0, 0.0, by, QP_INFEASIBLE
+    return 0.0, 0.0, _first_barrier(mask, R, ref), QP_INFEASIBLE

@@ -19,7 +19,7 @@ from .hold import hold_fresh, hold_put
 from .events import (K_FILTER_STOP, K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED,
                      K_SATURATED, K_SINGULAR, STATUS_NAMES, emit, new_buffers)
 from .jit import jitable
-from .limits import actuator_limits, apply_limits
+from .limits import actuator_limits, apply_limits, command_box
 from .ll_control import ll_control, ll_distances
 from .safety_layer import speed_barrier
 from .switching import decode_events
@@ -89,11 +89,12 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
 
 
 @jitable(inline=True)
-def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety, sent,
-                  first):
+def safety_filter(kind, v, w, n, own, own_v, ref, held_t, held, now, timeout, D, safety,
+                  sent, first, box):
     """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
-    robot it holds (``held_t``, ``held``: hold_put): (v, omega, by, stopped). ``NO_FILTER``
-    passes the command on; a filter that changes it names the robot that made it (by >= 0:
+    robot it holds (``held_t``, ``held``: hold_put), its last v ``own_v`` and the commands
+    the base applies unchanged ``box`` (limits.command_box): (v, omega, by, stopped).
+    ``NO_FILTER`` passes the command on; a filter that changes it names the robot that made it (by >= 0:
     a 'filtered' episode and a counted step), -1 otherwise; ``stopped``: it found no
     admissible command and answered a stop (a 'filter_stop' episode). ``safety`` = (margin,
     rate, R_bar, dt, cbf projection); ``sent``, ``first``: the commands in flight (a
@@ -102,8 +103,8 @@ def safety_filter(kind, v, w, n, own, ref, held_t, held, now, timeout, D, safety
         return speed_barrier(v, w, n, own, ref, held_t, held, now, timeout, D, safety[2],
                              safety[0], safety[1], safety[3], sent, first)
     if kind == CBF:
-        v, w, by, answer = cbf_filter(v, w, n, own, ref, held_t, held, now, timeout, D,
-                                      safety[2], safety[0], safety[1], safety[4])
+        v, w, by, answer = cbf_filter(v, w, n, own, own_v, ref, held_t, held, now, timeout,
+                                      (D, safety[2], safety[0], safety[1], safety[4]), box)
         return v, w, by, answer == QP_INFEASIBLE
     return v, w, -1, False
 
@@ -136,8 +137,11 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
         l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor)
     filtered, stopped = -1, False
     if status == ST_OK:
-        v, w, filtered, stopped = safety_filter(filter_kind, v, w, who[0], own, who[1], held_t,
-                                                held, now, timeout, D, safety, sent, who[2])
+        v, w, filtered, stopped = safety_filter(filter_kind, v, w, who[0], own, ctl[C_V],
+                                                who[1], held_t, held, now, timeout, D, safety,
+                                                sent, who[2],
+                                                command_box((ctl[C_V], ctl[C_W]), dt, bounds,
+                                                            limits))
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, bounds[0],
                                                         bounds[1], dt, limits)
     return v, w, status, singular, saturated, limited, filtered, stopped, dist

@@ -24,6 +24,22 @@ def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_
 
 
 @jitable(inline=True)
+def command_box(u_prev, dt, bounds, limits):
+    """(v_lo, v_hi, omega_lo, omega_hi): the commands that saturation at ``bounds`` =
+    (v_bound, omega_bound) and then limit_command (``limits``) leave as they are."""
+    v_lo, v_hi, w_lo, w_hi = -bounds[0], bounds[0], -bounds[1], bounds[1]
+    if limits[0] > 0:
+        v_lo, v_hi = max(v_lo, -limits[0]), min(v_hi, limits[0])
+    if limits[1] > 0:
+        w_lo, w_hi = max(w_lo, -limits[1]), min(w_hi, limits[1])
+    if limits[2] > 0:
+        v_lo, v_hi = max(v_lo, u_prev[0] - limits[2] * dt), min(v_hi, u_prev[0] + limits[2] * dt)
+    if limits[3] > 0:
+        w_lo, w_hi = max(w_lo, u_prev[1] - limits[3] * dt), min(w_hi, u_prev[1] + limits[3] * dt)
+    return (v_lo, v_hi, w_lo, w_hi)
+
+
+@jitable(inline=True)
 def limits_on(limits):
     """``limits`` = (v_max, omega_max, accel_max, alpha_max): is any of them on?"""
     return limits[0] > 0 or limits[1] > 0 or limits[2] > 0 or limits[3] > 0
