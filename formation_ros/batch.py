@@ -16,20 +16,26 @@ import math
 import os
 import random
 
-import yaml
-
 from .core.metrics import formation_tolerances
-from .core.scenario import ScenarioError, read_parameter_file, scenario_from_parameters
+from .core.scenario import (ScenarioError, read_parameter_file, read_yaml_file,
+                            scenario_from_parameters)
 
 CONFIDENCE = 0.95
 
 
 def batch_settings(path):
-    with open(path, encoding='utf-8') as f:
-        doc = yaml.safe_load(f)
-    entry = doc.get('/batch', {}).get('ros__parameters', {}) if isinstance(doc, dict) else {}
-    return {'spread_xy': float(entry.get('spread_xy', 3.0)),
-            'spread_theta': float(entry.get('spread_theta', 0.5))}
+    """The spreads of the file's ``/batch:`` entry (defaults 3 m, 0.5 rad)."""
+    doc = read_yaml_file(path)
+    entry = doc.get('/batch', {}) if isinstance(doc, dict) else {}
+    entry = entry.get('ros__parameters', {}) if isinstance(entry, dict) else {}
+    out = {}
+    for key, default in (('spread_xy', 3.0), ('spread_theta', 0.5)):
+        value = entry.get(key, default) if isinstance(entry, dict) else default
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value < 0:
+            raise ScenarioError(f'{path}: /batch.{key}: expected a number >= 0, got {value!r}')
+        out[key] = float(value)
+    return out
 
 
 def iter_draws(flat, seed, spread_xy, spread_theta, max_tries=1000):

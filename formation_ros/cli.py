@@ -37,11 +37,18 @@ def cmd_run(args):
         f'{sc.duration:g} s, lambda = diag({gain}))'))
     print()
     print(format_summary(result))
-    print(f'{sc.steps} steps in {wall:.2f} s of wall time')
+    cut = result['metrics'].get('cut_short')
+    if cut is not None:
+        print(f'run cut short at t = {cut:g} s of {sc.duration:g} s (Ctrl-C): the table and '
+              f'the summary are of 0 - {cut:g} s', file=sys.stderr)
+    else:
+        print(f'{sc.steps} steps in {wall:.2f} s of wall time')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as f:
             json.dump(result, f, indent=1)
         print(f'wrote {args.json}')
+    if cut is not None:
+        return 130
     if args.compare:
         return compare_events(result['events'], args.compare)
     return 0
@@ -201,12 +208,16 @@ def cmd_progress(args):
 
 
 def cmd_make_scenario(args):
-    from .scenarios import formation_scenario, write_scenario
-    doc = formation_scenario(args.followers, name=args.name, scatter=args.scatter,
-                             seed=args.seed, dt=args.dt, duration=args.duration)
+    from .scenarios import checked_formation_scenario, write_scenario
+    doc, seed, m = checked_formation_scenario(args.followers, name=args.name,
+                                              scatter=args.scatter, seed=args.seed,
+                                              dt=args.dt, duration=args.duration)
+    md = m['min_distance']
     write_scenario(args.output, doc, f'made by: formation make-scenario {args.followers} '
-                   f'--seed {args.seed} --scatter {args.scatter:g}')
-    print(f'wrote {args.output}')
+                   f'--seed {seed} --scatter {args.scatter:g}\nchecked: a {args.duration:g} s '
+                   f'run without contact (closest {md["value"]:.3f} m), inside R_bar')
+    print(f'wrote {args.output} (seed {seed}: a {args.duration:g} s run without contact, '
+          f'closest approach {md["value"]:.3f} m, inside R_bar)')
     return 0
 
 
@@ -303,6 +314,9 @@ def main(argv=None):
     except (ScenarioError, FileNotFoundError, ValueError, RuntimeError, OSError) as exc:
         print(f'formation: error: {exc}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:       # before anything was computed (a run cut later reports)
+        print('formation: interrupted; nothing was written', file=sys.stderr)
+        return 130
 
 
 if __name__ == '__main__':

@@ -54,10 +54,9 @@ class Graph:
 
     def __init__(self, params_file, overrides=(), domain_id=None, record=None,
                  executor='events', world=False):
-        from .core.scenario import load_scenario
+        from .core.scenario import load_scenario, ros_yaml
         from .nodes.node_params import ALL
-        import yaml
-        self.sc = load_scenario(params_file, [(k, yaml.safe_load(str(v))) for k, v in overrides
+        self.sc = load_scenario(params_file, [(k, ros_yaml(str(v))) for k, v in overrides
                                               if k not in ALL])
         self.ctx = rclpy.Context()
         kwargs = {} if domain_id is None else {'domain_id': domain_id}

@@ -26,6 +26,9 @@ def resolve_config(name):
     """A scenario file by path, or by name ('paper_outside') from the package's config/."""
     if os.path.isfile(name):
         return name
+    if os.path.isdir(name):
+        raise FileNotFoundError(f'{name}: is a directory; expected a scenario file (a ROS 2 '
+                                'parameter file) or a name from config/')
     base = name if name.endswith(('.yaml', '.yml')) else name + '.yaml'
     for d in share_directories():
         cand = os.path.join(d, 'config', base)

@@ -55,6 +55,42 @@ def formation_scenario(n, name=None, scatter=3.0, heading_scatter=0.6, seed=1, d
     return {'/**': {'ros__parameters': body}}
 
 
+MAKE_ATTEMPTS = 10
+
+
+def checked_formation_scenario(n, name=None, scatter=3.0, seed=1, dt=1e-3, duration=12.0,
+                               attempts=MAKE_ATTEMPTS):
+    """A formation_scenario that the scenario checks accept and that its strategy (the
+    default) runs for ``duration`` without physical contact and inside R_bar: the first of
+    the draws seed, seed + 1, ... (at most ``attempts``). Returns (doc, seed used, metrics);
+    raises ScenarioError saying why the last draw failed."""
+    from .core.engine import simulate
+    from .core.scenario import ScenarioError, flatten, scenario_from_parameters
+    if n < 1:
+        raise ScenarioError(f'followers: expected at least 1, got {n}')
+    why = ''
+    for k in range(attempts):
+        doc = formation_scenario(n, name=name, scatter=scatter, seed=seed + k, dt=dt,
+                                 duration=duration)
+        try:
+            sc = scenario_from_parameters(flatten(doc['/**']['ros__parameters']))
+        except ScenarioError as exc:
+            why = f'seed {seed + k}: the scenario checks refuse it: {exc}'
+            continue
+        m = simulate(sc, [[list(rb.pose) for rb in sc.robots]], progress=False)[0]['metrics']
+        if m['physical_contact']:
+            md = m['min_distance']
+            why = (f'seed {seed + k}: physical contact, {md["pair"]} {md["value"]:.3f} m at '
+                   f't = {md["t"]:g} s')
+        elif not m['within_range']:
+            why = f'seed {seed + k}: a follower leaves R_bar'
+        else:
+            return doc, seed + k, m
+    raise ScenarioError(f'make-scenario: no admissible scenario of {n} followers in '
+                        f'{attempts} draws (the last, {why}); try --scatter smaller or '
+                        'another --seed')
+
+
 def write_scenario(path, doc, comment=''):
     with open(path, 'w', encoding='utf-8') as f:
         if comment:

@@ -12,10 +12,8 @@ import json
 import os
 import time
 
-import yaml
-
 from .batch import format_summary, run_batch, write_batch
-from .core.scenario import ScenarioError
+from .core.scenario import ScenarioError, read_yaml_file
 from .paths import resolve_config
 
 COLUMNS = (
@@ -38,8 +36,7 @@ COLUMNS = (
 
 def read_study(path):
     """The study file's settings, checked; raises ScenarioError naming the key."""
-    with open(path, encoding='utf-8') as f:
-        doc = yaml.safe_load(f)
+    doc = read_yaml_file(path, 'a study file (study: seed, dt, scenarios, ...)')
     st = doc.get('study') if isinstance(doc, dict) else None
     if not isinstance(st, dict):
         raise ScenarioError(f'{path}: expected a mapping with a study: entry')

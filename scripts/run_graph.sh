@@ -11,7 +11,17 @@
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+domain_given="${ROS_DOMAIN_ID:-}"
 source "$here/env.sh"
+if [ -z "$domain_given" ]; then
+  # a domain no other run of this script holds (two graphs on one domain mix their messages;
+  # the sim also refuses to run beside another graph): a lock kept while this script runs
+  for id in $(seq 42 101) $(seq 1 41); do
+    exec {domain_lock}>"${TMPDIR:-/tmp}/formation_ros-domain-$id.lock" || continue
+    if flock -n "$domain_lock"; then export ROS_DOMAIN_ID=$id; break; fi
+    exec {domain_lock}>&-
+  done
+fi
 # one node per process: Fast DDS writes each message in the publishing thread instead of
 # handing it to its own thread; measured here x1.35-1.55 lockstep steps/s across processes
 # (docs/performance.md). The one-process graph is faster with the default, so only here.
@@ -34,10 +44,25 @@ while [ $# -gt 0 ]; do
 done
 
 case "$layout" in robots|nodes) ;; *) echo "run_graph: --layout: expected robots or nodes, got '$layout'" >&2; exit 2 ;; esac
-float() { python -c 'import sys; print(float(sys.argv[1]))' "$1"; }  # ROS params are typed
-dt="$(float "$dt")" || exit 2
-[ -n "$duration" ] && { duration="$(float "$duration")" || exit 2; }
-config="$(python -c 'import sys; from formation_ros.paths import resolve_config; print(resolve_config(sys.argv[1]))' "$scenario")" || exit 2
+float() {  # float OPTION VALUE: a ROS double (they are typed), or one line and exit 2
+  python -c '
+import math, sys
+try:
+    x = float(sys.argv[2])
+    assert math.isfinite(x) and x > 0
+except (ValueError, AssertionError):
+    sys.exit(f"run_graph: {sys.argv[1]}: expected a positive number of seconds, got {sys.argv[2]!r}")
+print(x)' "$1" "$2"
+}
+dt="$(float --dt "$dt")" || exit 2
+[ -n "$duration" ] && { duration="$(float --duration "$duration")" || exit 2; }
+config="$(python -c '
+import sys
+from formation_ros.paths import resolve_config
+try:
+    print(resolve_config(sys.argv[1]))
+except OSError as exc:
+    sys.exit(f"run_graph: {exc}")' "$scenario")" || exit 2
 robots=($(formation robots "$config")) || exit 2
 name="$(basename "${config%.*}")"
 out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"

@@ -259,6 +259,24 @@ def test_follower_killed_stops_the_others_keep_going_and_it_rejoins():
     assert offline['metrics']['final_formation_error']['follower1'] < 0.05
 
 
+def test_the_lockstep_timeout_fires_with_the_defaults():
+    """A dead follower stalls the lockstep graph for lockstep_timeout (10 s by default) and no
+    longer: the re-publishes every resend_period (0.5 s) do not restart the wait."""
+    with Graph(INSIDE, [('dt', 0.002), ('duration', 8.0)], fresh_domain(),
+               executor='single') as g:
+        sim = g.sim
+        assert (sim.cfg['lockstep_timeout'], sim.cfg['resend_period']) == (10.0, 0.5)
+        g.spin_until(lambda: sim.k >= 100, 60, 't = 0.2 s')
+        g.kill(g.node('follower1'))
+        killed = time.monotonic()
+        g.spin_until(lambda: 'follower1' in sim.absent, 20, 'follower1 given up on')
+        waited = time.monotonic() - killed
+        assert 10.0 <= waited < 12.0, waited
+        assert sim.resent >= 15                    # it did re-publish while it waited
+        k0 = sim.k
+        g.spin_until(lambda: sim.k >= k0 + 50, 30, 'the others go on')
+
+
 def test_supervisor_killed_nobody_stays_in_ll_and_it_resumes():
     over = [('dt', 0.002), ('duration', 30.0), ('lockstep_timeout', 0.3)]
     with Graph(OUTSIDE, over, fresh_domain(), executor='single') as g:

@@ -65,6 +65,29 @@ def test_on_the_singular_line_the_command_is_finite_and_bounded(offset):
     assert abs(res.v) <= 20.0 and abs(res.omega) <= 10.0
 
 
+def test_near_the_singular_line_the_papers_law_acts_while_within_the_bounds():
+    """|sin(gamma2 - gamma1)| below singular_threshold, yet the exact B_ll^-1 command is
+    within the bounds: it is the paper's (the rates of eq. 19 realized), no fallback."""
+    th = -math.pi / 4
+    pose3 = (12.0 - D * math.cos(th) + 0.3, -12.0 - D * math.sin(th), th)
+    geo = ll_geometry(pose3, LEADERS, D)
+    sing = abs(geo[0][1] * geo[1][2] - geo[0][2] * geo[1][1])
+    assert 0.0 < sing < 0.05
+    l0 = ll_distances(pose3, LEADERS, D)
+    l_d = (l0[0] + 0.01, l0[1] - 0.01)
+    z0 = [a - b for a, b in zip(l_d, l0)]
+    alpha = [attractor_gain(z, 1.5, 2, 3) for z in z0]
+    res = ll_control(pose3, LEADERS, (0.0, 0.0), l_d, z0, alpha, 2, 3, D,
+                     singular_threshold=0.05, v_bound=200.0, omega_bound=100.0)
+    assert res.singularity == pytest.approx(sing) and not res.singular
+    want = [a * real_power(z, 2, 3) for a, z in zip(alpha, z0)]
+    np.testing.assert_allclose(ll_rates(pose3, (res.v, res.omega), LEADERS, (0.0, 0.0), D),
+                               want, rtol=1e-9)
+    tight = ll_control(pose3, LEADERS, (0.0, 0.0), l_d, z0, alpha, 2, 3, D,
+                       singular_threshold=0.05, v_bound=abs(res.v) / 2, omega_bound=100.0)
+    assert tight.singular and abs(tight.v) <= abs(res.v) / 2     # beyond them: the fallback
+
+
 def test_robot_on_a_leader_gives_a_finite_command():
     pose3 = (0.0 - D, 0.0, 0.0)          # its point ahead is exactly on leader 1
     res = ll_control(pose3, LEADERS, SPEEDS, (9.0, 9.0), (9.0, 1.0), (1.0, 1.0), 2, 3, D)

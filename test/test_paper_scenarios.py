@@ -81,3 +81,16 @@ def test_shipped_n_robot_scenarios_run_collision_free_and_converge(name):
     prio = {n: run['parameters'][f'{n}.priority'] for n in run['parameters']['robots']}
     for e in switches(run):
         assert all(prio[ld] < prio[e['robot']] for ld in e['leaders'])
+
+
+def test_the_papers_law_acts_near_the_singular_line_within_the_bounds():
+    """A circular path (u_r = [5, 0.25], gain [2.74, 2.62], 20 s): three collisions, as the
+    paper's eq. (19) gives them; the fallback's damping (singular_threshold) changes nothing
+    where the paper's command is within the bounds (0.05 used to give two)."""
+    over = [('reference.path', 'circle'), ('reference.u_r', [5.0, 0.25]),
+            ('gain', [2.74, 2.62]), ('duration', 20.0)]
+    runs = [run_scenario(load_scenario(config_path('paper_outside'),
+                                       over + [('singular_threshold', th)]))
+            for th in (0.05, 0.01)]
+    assert [round(r['t'], 4) for r in switches(runs[0])] == \
+        [round(r['t'], 4) for r in switches(runs[1])] == [0.3872, 2.0977, 3.9669]

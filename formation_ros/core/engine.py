@@ -21,11 +21,14 @@ from .events import EV_FLOATS, EV_INTS
 from .follower import CTL_FLOATS, FILTERS, MONITOR_FLAGS
 from .jit import INLINED, JITABLE
 from .lookahead import ROLL_FLOATS, lookahead_numbers
-from .metrics import COUNTS, F_UNSETTLED, FINAL_FLOATS, formation_tolerances, summarize
+from .metrics import (COUNTS, F_UNSETTLED, FINAL_FLOATS, final_formation_errors,
+                      formation_tolerances, summarize)
 from .robot_model import MODELS, heading_trig
+from .scenario import ScenarioError
 from .switching import (STRATEGY_CODES, SW_FLOATS, SW_INTS, VR, clearances, decode_events,
                         design_code)
 from .terminal_attractor import ATTRACTOR_CODES
+from .timebase import step_time
 
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
@@ -203,20 +206,48 @@ PROGRESS_WORK = 3_000_000
 
 def advance(run, prm, state, steps, progress):
     """Run every sample to the end; with ``progress`` in about 100 segments and a bar (shown
-    only on a terminal)."""
+    only on a terminal). Returns the step the run reached: ``steps`` + 1 when it ended, the
+    end of the last whole segment when Ctrl-C stopped it (a segment is never cut)."""
     if not progress:
         run(*prm, *(state[k] for k in ORDER))
-        return
+        return steps + 1
     from tqdm import tqdm
     param_i = prm[1]
     segment = max(1, (steps + 1) // 100)
-    with tqdm(total=steps + 1, unit='step', unit_scale=True, disable=None,
-              desc='run') as bar:
-        for first in range(0, steps + 1, segment):
-            param_i[step.I_FROM], param_i[step.I_TO] = first, min(first + segment, steps + 1)
-            run(*prm, *(state[k] for k in ORDER))
-            bar.update(param_i[step.I_TO] - first)
-    param_i[step.I_FROM], param_i[step.I_TO] = 0, steps + 1
+    reached = 0
+    try:
+        with tqdm(total=steps + 1, unit='step', unit_scale=True, disable=None,
+                  desc='run') as bar:
+            for first in range(0, steps + 1, segment):
+                param_i[step.I_FROM], param_i[step.I_TO] = first, min(first + segment,
+                                                                      steps + 1)
+                run(*prm, *(state[k] for k in ORDER))
+                reached = param_i[step.I_TO]
+                bar.update(reached - first)
+    except KeyboardInterrupt:
+        if reached == 0:
+            raise
+    finally:
+        param_i[step.I_FROM], param_i[step.I_TO] = 0, steps + 1
+    return reached
+
+
+# trajectory memory a run may take, as a share of this machine's memory
+MAX_MEMORY_SHARE = 0.25
+
+
+def check_size(sc, samples, traj_rows):
+    """Refuse a run whose record cannot fit in memory (one line naming duration and dt)."""
+    need = samples * traj_rows * len(sc.robots) * 4 * 8
+    try:
+        have = os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES')
+    except (ValueError, OSError):
+        return
+    if need > MAX_MEMORY_SHARE * have:
+        raise ScenarioError(
+            f'duration: {sc.duration:g} s at dt = {sc.dt:g} s is {sc.steps:.3g} steps, whose '
+            f'record would take {need / 2**30:.3g} GiB of the {have / 2**30:.3g} GiB here; '
+            'expected a run that fits (a shorter duration, or a coarser record)')
 
 
 def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None,
@@ -232,6 +263,7 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
     every = record_every or max(sc.steps, 1)
     starts = np.asarray(starts, dtype=float).reshape(-1, R, 3)
     traj_rows = sc.steps // every + 2
+    check_size(sc, len(starts), traj_rows)
     prm = parameters(sc, every)
     work = len(starts) * sc.steps * R
     run = kernel(work, jit)
@@ -240,11 +272,16 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
     state = new_state(R, starts, event_rows, traj_rows, seeds, sc.delay_steps)
     if progress is None:
         progress = work > PROGRESS_WORK
-    advance(run, prm, state, sc.steps, progress)
+    reached = advance(run, prm, state, sc.steps, progress)
     most = int(state['ev_n'][:, 0].max())
-    if most > event_rows:       # more events than rows (rare): run again with room for all
+    if most > event_rows and reached > sc.steps:   # more events than rows (rare): again
         state = new_state(R, starts, most, traj_rows, seeds, sc.delay_steps)
         advance(run, prm, state, sc.steps, False)
+    cut = None
+    if reached <= sc.steps:     # stopped by Ctrl-C: what was computed, up to its last step
+        cut = step_time(reached - 1, sc.dt)
+        for s in range(len(starts)):
+            final_formation_errors(state['pose'][s], 0, prm[3], state['final'][s])
     tolerances = formation_tolerances(sc)
     out = []
     for s in range(len(starts)):
@@ -259,6 +296,8 @@ def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=No
                 'robots': {nm: state['traj'][s, :n, i].tolist() for i, nm in enumerate(names)},
                 'mode': {nm: ['ll' if m else 'vr' for m in state['traj_mode'][s, :n, i]]
                          for i, nm in enumerate(names)}}
+        if cut is not None:
+            metrics['cut_short'] = cut
         out.append({'events': events, 'event_dicts': dicts, 'metrics': metrics,
                     'trajectory': traj})
     return out

@@ -62,11 +62,12 @@ class FollowerCommand(typing.NamedTuple):
 @jitable(inline=True)
 def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses,
                     leader_speeds, l_desired, t_start, clearance, gain, D, p, q, T_r,
-                    singular_threshold, attractor):
+                    singular_threshold, attractor, bounds):
     """The nominal law: (v, omega, status, singular, (l_13, l_23)). VR (eq. 9) on the
     reference; l-l (eq. 19) on the two leaders, alpha set at the first step of a phase so
     that l reaches l^d at T_r (eq. A5; T_r is the phase's). ``attractor`` = (code,
-    robustness, band), terminal_attractor.py. Without its inputs the robot stops."""
+    robustness, band), terminal_attractor.py; ``bounds`` = (v_bound, omega_bound), within
+    which eq. (19) is taken as printed. Without its inputs the robot stops."""
     if not ll:
         ctl[C_PHASE] = math.nan
         if not has_ref:
@@ -83,8 +84,8 @@ def nominal_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_po
         ctl[C_A0] = attractor_gain(ctl[C_Z0], T_r, p, q)
         ctl[C_A1] = attractor_gain(ctl[C_Z1], T_r, p, q)
     res = ll_control(own, leader_poses, leader_speeds, l_desired, (ctl[C_Z0], ctl[C_Z1]),
-                     (ctl[C_A0], ctl[C_A1]), p, q, D, singular_threshold, math.inf,
-                     math.inf, attractor[0], attractor[1], attractor[2])
+                     (ctl[C_A0], ctl[C_A1]), p, q, D, singular_threshold, bounds[0],
+                     bounds[1], attractor[0], attractor[1], attractor[2])
     return res.v, res.omega, ST_OK, res.singular, res.distances
 
 
@@ -94,8 +95,8 @@ def safety_filter(kind, v, w, n, own, own_v, ref, held_t, held, now, timeout, D,
     """The filter stage, given the nominal (v, omega) of follower n at ``own`` and every
     robot it holds (``held_t``, ``held``: hold_put), its last v ``own_v`` and the commands
     the base applies unchanged ``box`` (limits.command_box): (v, omega, by, stopped).
-    ``NO_FILTER`` passes the command on; a filter that changes it names the robot that made it (by >= 0:
-    a 'filtered' episode and a counted step), -1 otherwise; ``stopped``: it found no
+    ``NO_FILTER`` passes the command on; a filter that changes it names the robot that made
+    it (by >= 0: a 'filtered' episode and a counted step), -1 otherwise; ``stopped``: it found no
     admissible command and answered a stop (a 'filter_stop' episode). ``safety`` = (margin,
     rate, R_bar, dt, cbf projection); ``sent``, ``first``: the commands in flight (a
     command delay), safety_layer.py."""
@@ -134,7 +135,8 @@ def follower_command(ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_p
     reference, the oldest slot of ``sent``), ``bounds`` = (v_bound, omega_bound)."""
     v, w, status, singular, dist = nominal_command(
         ctl, own, has_ref, ref_pose, v_r, ll, has_leaders, leader_poses, leader_speeds,
-        l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor)
+        l_desired, t_start, clearance, gain, D, p, q, T_r, singular_threshold, attractor,
+        bounds)
     filtered, stopped = -1, False
     if status == ST_OK:
         v, w, filtered, stopped = safety_filter(filter_kind, v, w, who[0], own, ctl[C_V],

@@ -82,9 +82,11 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
     (``attractor``: the paper's eq. 17 or the robust law with ``robustness``, ``band``).
 
     ``z0`` are the errors l_d - l at the start of the phase and ``alpha`` the gains from
-    ``attractor_gain``. Near the singular line (|sin(g2 - g1)| < singular_threshold) the
-    inverse is replaced by damped least squares, and (v, omega) are always clipped to
-    (v_bound, omega_bound), so the command is finite and bounded wherever the robots are.
+    ``attractor_gain``. The paper's law as printed wherever its command is finite and within
+    (v_bound, omega_bound); only where it is not (B_ll singular or nearly so) the inverse is
+    replaced by damped least squares, damping D * singular_threshold, and the command
+    clipped to the bounds (``singular``: the fallback acted), so the command is finite and
+    bounded wherever the robots are. ``singularity`` = |sin(gamma_2 - gamma_1)|.
     """
     g1, g2 = ll_geometry(pose3, leader_poses, D)
     l1, c1, s1, cp1 = g1
@@ -95,12 +97,13 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
                                                   alpha[1], p, q, robustness, band)
     sing = abs(c1 * s2 - s1 * c2)
     b11, b12, b21, b22 = c1, D * s1, c2, D * s2
-    singular = sing < singular_threshold or l1 == 0.0 or l2 == 0.0
-    if not singular:
-        det = b11 * b22 - b12 * b21
+    det = b11 * b22 - b12 * b21
+    v, omega = math.inf, math.inf
+    if l1 != 0.0 and l2 != 0.0 and det != 0.0:
         v = (b22 * rhs1 - b12 * rhs2) / det
         omega = (b11 * rhs2 - b21 * rhs1) / det
-    else:
+    singular = not (abs(v) <= v_bound and abs(omega) <= omega_bound)    # also a NaN
+    if singular:
         # damped least squares: u = (B^T B + mu^2 I)^-1 B^T rhs, bounded for any B
         mu2 = (D * singular_threshold) ** 2
         a11 = b11 * b11 + b21 * b21 + mu2
@@ -108,11 +111,11 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
         a22 = b12 * b12 + b22 * b22 + mu2
         h1 = b11 * rhs1 + b21 * rhs2
         h2 = b12 * rhs1 + b22 * rhs2
-        det = a11 * a22 - a12 * a12
-        v = (a22 * h1 - a12 * h2) / det
-        omega = (a11 * h2 - a12 * h1) / det
-    if not (math.isfinite(v) and math.isfinite(omega)):
-        v, omega, singular = 0.0, 0.0, True
-    v = max(-v_bound, min(v_bound, v))
-    omega = max(-omega_bound, min(omega_bound, omega))
+        det2 = a11 * a22 - a12 * a12
+        v = (a22 * h1 - a12 * h2) / det2
+        omega = (a11 * h2 - a12 * h1) / det2
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            v, omega = 0.0, 0.0
+        v = max(-v_bound, min(v_bound, v))
+        omega = max(-omega_bound, min(omega_bound, omega))
     return LLResult(v, omega, (l1, l2), sing, singular)

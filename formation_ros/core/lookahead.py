@@ -158,7 +158,11 @@ def rollout(lo, j, a, b, target, T_c, t, poses, prio, by_prio, mode, leaders, ph
                                  math.inf, math.inf, int(look[LF_ATTRACTOR]),
                                  look[LF_ROBUST], look[LF_BAND])
                 cv, cw = res.v, res.omega
-                if m == lo and k * h < T_c and (res.singular or abs(cv) > v_cap or
+                # a design keeps its robot off the singular line (a margin), not only
+                # within the bounds where the law itself is well defined
+                if m == lo and k * h < T_c and (res.singular or
+                                                res.singularity < look[LF_SINGULAR] or
+                                                abs(cv) > v_cap or
                                                 abs(cw) > w_cap):
                     return False, tau, math.inf
             else:

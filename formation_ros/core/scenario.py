@@ -19,8 +19,56 @@ from .terminal_attractor import check_exponent
 from .virtual_robot import check_clearance
 
 
+MIN_STEPS_IN_T_R = 10
+
+
 class ScenarioError(ValueError):
     """A scenario parameter is missing, unknown, of the wrong type or out of its bounds."""
+
+
+class RosYamlLoader(yaml.SafeLoader):
+    """YAML as ROS 2's parameter parser types its scalars: a number with an exponent and no
+    dot (1e-3) is a double there, a string to plain YAML 1.1."""
+
+
+RosYamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
+def ros_yaml(text):
+    """A YAML document (text) read as ROS 2 reads parameter values."""
+    return yaml.load(text, Loader=RosYamlLoader)
+
+
+def read_yaml_file(path, what='a ROS 2 parameter file'):
+    """The document of a YAML file, or one ScenarioError naming the file, the line YAML
+    points at and what was expected."""
+    try:
+        with open(path, 'rb') as f:
+            raw = f.read()
+    except IsADirectoryError:
+        raise ScenarioError(f'{path}: is a directory; expected {what}') from None
+    except FileNotFoundError:
+        raise ScenarioError(f'{path}: no such file; expected {what}') from None
+    except OSError as exc:
+        raise ScenarioError(f'{path}: cannot read it ({exc.strerror}); expected {what}') \
+            from None
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError:
+        raise ScenarioError(f'{path}: not text (not UTF-8); expected {what}') from None
+    try:
+        return ros_yaml(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None) or getattr(exc, 'context_mark', None)
+        where = f' line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        if "'\\t'" in problem:
+            problem += ' (a tab in the indentation: YAML indents with spaces)'
+        raise ScenarioError(f'{path}:{where}: not valid YAML ({problem}); expected {what}') \
+            from None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,8 +106,10 @@ SCENARIO_PARAMETERS = {
                        '(eq. 23)', [0.0, 0.0], length=2),
     'target_margin': Param('double', 'Margin of the automatic P_x to the rim, the singular '
                            'line and the clearance circles [m]', 0.5, low=0.0, low_open=False),
-    'singular_threshold': Param('double', '|sin(gamma2 - gamma1)| below which B_ll is '
-                                'treated as singular (eq. 16)', 0.05, low=0.0, high=1.0),
+    'singular_threshold': Param('double', 'Damping of the fallback for eq. (19) where its '
+                                'command leaves (v_bound, omega_bound): mu = D * this; and '
+                                'the margin |sin(gamma2 - gamma1)| a designed P_x keeps from '
+                                'the singular line', 0.05, low=0.0, high=1.0),
     'v_bound': Param('double', 'Bound on |v| of every VR and l-l command [m/s] (saturation '
                      'near singular B_ll or B_v; a safety net, not an actuator model)', 200.0,
                      low=0.0),
@@ -257,15 +307,17 @@ def read_parameter_file(path):
     """The flat scenario parameters of a ROS 2 parameter file: its ``/**`` entry (or its only
     entry). Entries for one node (``/sim:``, ``/follower1/follower:``) are that node's own
     and are left to it."""
-    with open(path, encoding='utf-8') as f:
-        doc = yaml.safe_load(f)
+    doc = read_yaml_file(path)
     if not isinstance(doc, dict):
-        raise ScenarioError(f'{path}: expected a ROS 2 parameter file (a mapping), got '
-                            f'{type(doc).__name__}')
+        raise ScenarioError(f'{path}: expected a ROS 2 parameter file (a mapping such as '
+                            f'"/**: {{ros__parameters: ...}}"), got {type(doc).__name__}')
     flat = {}
     for node, body in doc.items():
         if not isinstance(body, dict) or 'ros__parameters' not in body:
             raise ScenarioError(f'{path}: entry {node!r} has no ros__parameters mapping')
+        if not isinstance(body['ros__parameters'], dict):
+            raise ScenarioError(f'{path}: {node}.ros__parameters: expected a mapping of '
+                                f'parameters, got {body["ros__parameters"]!r}')
         if node == '/**' or len(doc) == 1:
             flat.update(flatten(body['ros__parameters']))
     return flat
@@ -278,7 +330,7 @@ def parse_override(text):
     key, raw = text.split('=', 1)
     key = key.strip()
     try:
-        value = yaml.safe_load(raw)
+        value = ros_yaml(raw)
     except yaml.YAMLError as exc:
         raise ScenarioError(f'--set {key}: cannot read value {raw!r}: {exc}') from None
     return key, value
@@ -291,7 +343,10 @@ def load_scenario(path, overrides=()):
         flat[key] = value
     if 'scenario' not in flat:
         flat['scenario'] = re.sub(r'\.ya?ml$', '', str(path).rsplit('/', 1)[-1])
-    return scenario_from_parameters(flat)
+    try:
+        return scenario_from_parameters(flat)
+    except ScenarioError as exc:
+        raise ScenarioError(f'{path}: {exc}') from None
 
 
 def parameter_schema(flat):
@@ -353,6 +408,13 @@ def scenario_from_parameters(flat):
     """Validate flat parameters and build a Scenario; raises ScenarioError naming the key."""
     if 'robots' not in flat:
         raise ScenarioError('robots: missing; list the robot names, the reference first')
+    robots = flat['robots']
+    if not isinstance(robots, (list, tuple)) or not all(isinstance(n, str) for n in robots):
+        raise ScenarioError(f'robots: expected a list of names, the reference first (robots: '
+                            f'[reference, follower1]), got {robots!r}')
+    if len(robots) < 2:
+        raise ScenarioError(f'robots: need the reference and at least one follower, got '
+                            f'{list(robots)}')
     schema = parameter_schema(flat)
     unknown = sorted(set(flat) - set(schema))
     if unknown:
@@ -396,11 +458,15 @@ def scenario_from_parameters(flat):
         raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
                             f"{val['target_design']!r}")
     D, d, R_bar = val['D'], val['d'], val['R_bar']
-    if val['lookahead_dt'] < val['dt']:
-        raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
-                            f"{val['lookahead_dt']}")
-    if val['dt'] > val['T_r']:
-        raise ScenarioError(f"dt: must not exceed T_r = {val['T_r']}, got {val['dt']}")
+    # a step the results mean something at: the attractor gets at least MIN_STEPS_IN_T_R
+    # steps to reach P_x, and two robots closing at 2 v_r cross less than the margin d of the
+    # collision check (eq. 5) between two checks
+    step_s = val['dt'] if val['mode'] == 'lockstep' else 1.0 / val['rate']
+    what = 'dt' if val['mode'] == 'lockstep' else 'rate'
+    if step_s > val['T_r'] / MIN_STEPS_IN_T_R:
+        raise ScenarioError(f"{what}: a step of {step_s:g} s leaves the terminal attractor "
+                            f"fewer than {MIN_STEPS_IN_T_R} steps in T_r = {val['T_r']:g} s; "
+                            f"expected a step <= {val['T_r'] / MIN_STEPS_IN_T_R:g} s")
     # assumption (iii): the reference follows a smooth path with positive velocity
     ref = names[0]
     path = ReferencePath(val[f'{ref}.path'], tuple(val[f'{ref}.u_r']),
@@ -410,6 +476,14 @@ def scenario_from_parameters(flat):
     if not path.u_r[0] > 0.0:
         raise ScenarioError(f'{ref}.u_r: v_r must be positive (assumption iii: tracking, not '
                             f'stabilization), got v_r = {path.u_r[0]}')
+    if not 2.0 * path.u_r[0] * step_s < d:
+        raise ScenarioError(f"{what}: a step of {step_s:g} s lets two robots closing at 2 v_r "
+                            f"= {2 * path.u_r[0]:g} m/s cross the check's margin d = {d:g} m "
+                            f"between two checks (eq. 5); expected a step < "
+                            f"{d / (2 * path.u_r[0]):g} s")
+    if val['strategy'] == 'lookahead' and val['lookahead_dt'] < val['dt']:
+        raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
+                            f"{val['lookahead_dt']}")
 
     robots = []
     for i, n in enumerate(names):
@@ -424,6 +498,11 @@ def scenario_from_parameters(flat):
                 raise ScenarioError(
                     f'{n}.clearance: (r, l) = ({r}, {l}) breaks eq. (22): r^2 + l^2 = '
                     f'{r * r + l * l:g} must exceed 4 (D + d)^2 = {4 * (D + d) ** 2:g}')
+            if not math.hypot(r, l) < R_bar:                # Theorem 1, in formation
+                raise ScenarioError(
+                    f'{n}.clearance: the slot (r, l) = ({r}, {l}) is {math.hypot(r, l):.4g} '
+                    f'from the reference, not inside R_bar = {R_bar} (Theorem 1 needs every '
+                    'follower inside)')
             clr = (r, l)
         robots.append(Robot(n, val[f'{n}.priority'], tuple(val[f'{n}.pose']), clr))
 
@@ -469,6 +548,14 @@ def scenario_from_parameters(flat):
         for i, a in enumerate(leads):
             for b in leads[i + 1:]:
                 rho = math.dist(spot[a.name], spot[b.name])
+                # Theorem 1 at P_x: its robot's centre is within l^d + D of either leader
+                reach = min(math.hypot(*spot[a.name]) + l_desired[0],
+                            math.hypot(*spot[b.name]) + l_desired[1]) + D
+                if not reach < R_bar:
+                    raise ScenarioError(
+                        f'l_desired: ({l_desired[0]}, {l_desired[1]}) puts P_x of leaders '
+                        f'{a.name}, {b.name} up to {reach:.4g} from the reference, not inside '
+                        f'R_bar = {R_bar} (Theorem 1: min(|slot| + l^d) + D must be < R_bar)')
                 if not rho < sum(l_desired):
                     raise ScenarioError(
                         f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '

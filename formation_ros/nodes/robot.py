@@ -8,6 +8,7 @@ from ..core.scenario import ScenarioError
 from . import node_params, qos
 from .params import declare_own, declare_scenario
 from .cdr import TwistStampedWriter, decode
+from .wire import decoded
 
 ROBOT_OWN = node_params.ROBOT
 
@@ -32,7 +33,12 @@ class RobotNode(Node):
                                              'cmd_vel', qos.STREAM)
         # raw: odometry is read straight from its CDR bytes (cdr), no message objects
         self.odom_sub = self.create_subscription(
-            Odometry, 'odom', lambda data: self.on_odom(decode(data)), qos.STREAM_READER, raw=True)
+            Odometry, 'odom', self.on_odom_bytes, qos.STREAM_READER, raw=True)
+
+    def on_odom_bytes(self, data):
+        msg = decoded(self.rejects, f'/{self.robot}/odom', decode, data)
+        if msg is not None:
+            self.on_odom(msg)
 
     def publish_cmd(self, ns, v, omega):
         if self.stamped:        # as CDR bytes from a template (cdr), no message object

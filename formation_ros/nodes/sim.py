@@ -29,10 +29,12 @@ from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
 from .cdr import OdometryWriter, decode_twist, decode_twist_stamped
-from .wire import set_stamp
+from .wire import DECODE_ERRORS, RejectCounter, set_stamp
 
 OWN = node_params.SIM
 PROGRESS_PERIOD = 1.0       # wall seconds between the lockstep sim's progress lines
+GRAPH_CHECK_PERIOD = 1.0    # wall seconds between the checks for another graph on the domain
+EXIT_ANOTHER_GRAPH = 3
 
 
 class SimNode(Node):
@@ -61,12 +63,14 @@ class SimNode(Node):
         self.started = False
         self.end = Future()         # done with the step count when the run is (spin on it)
         self.exit_code = 0
-        self.rejected = 0
+        self.rejects = RejectCounter(self)
         self.missing = 0
         self.resent = 0             # lockstep: steps re-published for a missing command
         self.absent = set()         # lockstep: robots given up on until they command again
-        self.step_wall = None
+        self.step_wall = None       # when the current step was first published
+        self.resend_wall = None     # when it was last published (a re-publish is not a new wait)
         self.settled_at = None
+        self.next_graph_check = 0.0
         self.next_progress = 0.0
         self.next_clock = 0
         stamped = self.cfg['cmd_vel_stamped']
@@ -96,15 +100,18 @@ class SimNode(Node):
         """A raw TwistStamped (or Twist) command: read straight from its CDR bytes."""
         if self.finished:
             return
-        stamp, v, w = self.read_cmd(data)
-        u = (v, w)
-        field = bad_twist_field(*u)
+        try:
+            stamp, v, w = self.read_cmd(data)
+            u = (v, w)
+            field = bad_twist_field(*u)
+        except DECODE_ERRORS as exc:
+            stamp, u, field = None, None, f'bytes ({type(exc).__name__}: {exc})'
+        if u is None:                   # unreadable: nothing to match a step with
+            self.rejects.reject(f'/{name}/cmd_vel', field)
+            return
         if field is not None:
             # rejected: counted, named, and the last good command holds (never integrated)
-            self.rejected += 1
-            self.get_logger().warn(
-                f'/{name}/cmd_vel: twist.{field} is not finite; rejected ({self.rejected} so '
-                'far), the last good command holds', throttle_duration_sec=1.0)
+            self.rejects.reject(f'/{name}/cmd_vel', f'twist.{field} (not finite)')
             u = self.applied[name]
         if self.lockstep:
             want = step_nanoseconds(self.k, self.dt)
@@ -137,7 +144,7 @@ class SimNode(Node):
         else:                       # realtime: the ground truth is stamped with the wall
             ns = self.get_clock().now().nanoseconds
         self.publish_odometry(ns)
-        self.step_wall = time.monotonic()
+        self.step_wall = self.resend_wall = time.monotonic()
 
     def publish_odometry(self, ns):
         sxy, sth, seed = self.noise
@@ -194,6 +201,11 @@ class SimNode(Node):
             self.finish()
 
     @property
+    def rejected(self):
+        """Commands rejected so far (the counts by topic: ``rejects.counts``)."""
+        return self.rejects.total
+
+    @property
     def finished(self):
         return self.end.done()
 
@@ -221,8 +233,41 @@ class SimNode(Node):
                 return False
         return True
 
+    def another_graph(self):
+        """What shows another graph on this ROS domain (None: nothing): a second publisher
+        on a topic only the sim publishes, or two nodes of one name."""
+        for topic in ['/clock'] + [f'/{n}/odom' for n in self.names]:
+            if self.count_publishers(topic) > 1:
+                return f'{self.count_publishers(topic)} publishers on {topic}'
+        seen = set()
+        for name, ns in self.get_node_names_and_namespaces():
+            full = f'{ns.rstrip("/")}/{name}'
+            if full in seen:
+                return f'two nodes named {full}'
+            seen.add(full)
+        return None
+
+    def refuse_shared_domain(self):
+        """Every GRAPH_CHECK_PERIOD: another graph on this domain would mix its messages with
+        this one's (a wrong result that looks right); stop the run and say why."""
+        now = time.monotonic()
+        if now < self.next_graph_check:
+            return False
+        self.next_graph_check = now + GRAPH_CHECK_PERIOD
+        why = self.another_graph()
+        if why is None:
+            return False
+        domain = self.context.get_domain_id()
+        self.get_logger().error(
+            f'another graph runs on ROS_DOMAIN_ID {domain} ({why}): its messages would mix '
+            f'with this run\'s; stopped at step {self.k}. Run on a domain of its own '
+            '(ROS_DOMAIN_ID=N; scripts/run_graph.sh picks a free one unless it is set)')
+        self.exit_code = EXIT_ANOTHER_GRAPH
+        self.finish()
+        return True
+
     def on_timer(self):
-        if self.finished:
+        if self.finished or self.refuse_shared_domain():
             return
         if not self.lockstep:
             return self.realtime_step()
@@ -243,8 +288,8 @@ class SimNode(Node):
             # read by `formation progress`, which shows a bar while run_graph.sh waits
             self.next_progress += PROGRESS_PERIOD
             self.get_logger().info(f'progress: step {self.k} of {self.steps}')
-        waited = time.monotonic() - self.step_wall
-        if waited > self.cfg['lockstep_timeout']:
+        now = time.monotonic()
+        if now - self.step_wall > self.cfg['lockstep_timeout']:
             missing = sorted(set(self.names) - set(self.pending) - self.absent)
             self.get_logger().error(
                 f'step {self.k}: no command from {", ".join(missing)} after '
@@ -253,10 +298,10 @@ class SimNode(Node):
             self.missing += len(missing)
             self.absent.update(missing)
             self.advance()
-        elif waited > self.cfg['resend_period']:
+        elif now - self.resend_wall > self.cfg['resend_period']:
             self.resent += 1
             self.publish_odometry(step_nanoseconds(self.k, self.dt))
-            self.step_wall = time.monotonic() - self.cfg['resend_period'] / 2
+            self.resend_wall = now
 
     def realtime_step(self):
         if not self.started:

@@ -31,7 +31,7 @@ from .markers import distances_message, safety_markers
 from .cdr import decode
 from .params import declare_own, declare_scenario
 from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
-from .wire import (RejectCounter, heard_from, make_event, make_links, make_mode,
+from .wire import (RejectCounter, decoded, heard_from, make_event, make_links, make_mode,
                    make_supervision, odometry_problem)
 
 
@@ -105,10 +105,9 @@ class SupervisorNode(Node):
         self.ready_timer.cancel()
         lockstep = self.sc.mode == 'lockstep'
         if not self.in_process_odometry:
-            self.odom_subs = [self.create_subscription(Odometry, f'/{n}/odom',
-                                                       self.take_odometry, qos.STREAM_READER,
-                                                       raw=True)
-                              for n in self.names]
+            self.odom_subs = [self.create_subscription(
+                Odometry, f'/{n}/odom', lambda data, n=n: self.take_odometry(data, f'/{n}/odom'),
+                qos.STREAM_READER, raw=True) for n in self.names]
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
         self.get_logger().info(f'{self.sc.name}: supervising {", ".join(self.names)}')
@@ -124,8 +123,9 @@ class SupervisorNode(Node):
         self.rejects.reject(f'/{d.robot}/odom', field)
         return self.good.get(d.robot)
 
-    def on_odom_realtime(self, data):
-        good = self.checked(decode(data))
+    def on_odom_realtime(self, data, topic='odometry'):
+        d = decoded(self.rejects, topic, decode, data)
+        good = None if d is None else self.checked(d)
         if good is not None:
             self.latest[good.robot] = good
 
@@ -134,10 +134,12 @@ class SupervisorNode(Node):
         if len(self.latest) == len(self.names):
             self.step(self.get_clock().now().nanoseconds, dict(self.latest))
 
-    def on_odom(self, data):
+    def on_odom(self, data, topic='odometry'):
         """Lockstep: a step once the odometry of every robot for one stamp is in; a rejected
         message stands in with the robot's last good odometry."""
-        d = decode(data)
+        d = decoded(self.rejects, topic, decode, data)
+        if d is None:
+            return
         good = self.checked(d)
         if good is None:
             return

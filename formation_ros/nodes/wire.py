@@ -7,6 +7,7 @@ Topic names (relative to a robot's namespace unless absolute) are in README, 'To
 """
 
 import math
+import struct
 import typing
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -264,6 +265,21 @@ def odometry_problem(msg, now_ns, max_age, max_lead):
     return (bad_pose_field(d.x, d.y, d.qx, d.qy, d.qz, d.qw)
             or bad_twist_field(d.v, d.omega)
             or (bad_stamp(d.ns, now_ns, max_age, max_lead) if now_ns > 0 else None))
+
+
+# what a decoder raises on truncated or malformed CDR bytes
+DECODE_ERRORS = (struct.error, ValueError, IndexError, KeyError, UnicodeDecodeError,
+                 OverflowError)
+
+
+def decoded(rejects, topic, decode, data):
+    """``decode(data)``, or None after the reject is counted and named: bytes never raise in
+    a callback."""
+    try:
+        return decode(data)
+    except DECODE_ERRORS as exc:
+        rejects.reject(topic, f'the bytes ({type(exc).__name__}: {exc})')
+        return None
 
 
 class RejectCounter:
