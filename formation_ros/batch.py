@@ -209,6 +209,7 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
         'formation_tolerance': max(formation_tolerances(sc)[1:]),
         'strategy': sc.strategy, 'safety_filter': sc.safety_filter,
         'odom_noise': list(sc.odom_noise), 'command_delay': sc.command_delay,
+        'overrides': {k: v for k, v in overrides},
     }
     settle = sorted(r['time_to_converge'] for r in rows if r['time_to_converge'] is not None)
     summary['time_to_converge_median'] = quantile(settle, 0.5)

@@ -11,17 +11,8 @@
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-domain_given="${ROS_DOMAIN_ID:-}"
+source "$here/free_domain.sh"     # a ROS domain of this run's own, unless one is set
 source "$here/env.sh"
-if [ -z "$domain_given" ]; then
-  # a domain no other run of this script holds (two graphs on one domain mix their messages;
-  # the sim also refuses to run beside another graph): a lock kept while this script runs
-  for id in $(seq 42 101) $(seq 1 41); do
-    exec {domain_lock}>"${TMPDIR:-/tmp}/formation_ros-domain-$id.lock" || continue
-    if flock -n "$domain_lock"; then export ROS_DOMAIN_ID=$id; break; fi
-    exec {domain_lock}>&-
-  done
-fi
 # one node per process: Fast DDS writes each message in the publishing thread instead of
 # handing it to its own thread; measured here x1.35-1.55 lockstep steps/s across processes
 # (docs/performance.md). The one-process graph is faster with the default, so only here.

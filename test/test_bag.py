@@ -2,6 +2,7 @@
 runner, and a recorder killed with SIGKILL recovered."""
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -151,3 +152,54 @@ def test_a_file_cut_anywhere_is_salvaged_up_to_the_cut(recorded, tmp_path):
             kept.append(sum(len(m) for _, _, _, m in topics))
             assert not clean
     assert kept == sorted(kept) and kept[-1] > 0
+
+
+def copy_bag(recorded, tmp_path):
+    bag, _, _ = recorded
+    dst = tmp_path / 'bag'
+    shutil.copytree(bag, dst)
+    return dst, next(dst.glob('*.mcap'))
+
+
+def test_the_recorder_writes_chunk_crcs_and_a_clean_bag_has_no_damage(recorded):
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+    from formation_ros.bag.reader import damaged_chunks
+    bag, _, _ = recorded
+    mcap = next(bag.glob('*.mcap'))
+    with open(mcap, 'rb') as f:
+        chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
+    assert chunks and all(c.uncompressed_crc != 0 for c in chunks)
+    assert damaged_chunks(mcap) == []
+
+
+def test_bytes_corrupted_inside_a_chunk_name_the_chunk(recorded, tmp_path, capsys):
+    from formation_ros import cli
+    bag, mcap = copy_bag(recorded, tmp_path)
+    with open(mcap, 'rb') as f:
+        index = make_reader(f).get_summary().chunk_indexes[3]
+    assert index.compression == ''
+    # the chunk record: opcode, length, 3 x u64, crc u32, compression '' (u32), size u64
+    records = index.chunk_start_offset + 1 + 8 + 24 + 4 + 4 + 8
+    data = bytearray(mcap.read_bytes())
+    data[records + 40] ^= 0xFF                      # a byte inside chunk 3's messages
+    mcap.write_bytes(bytes(data))
+    for argv in (['bag', 'info', str(bag)], ['report', str(bag)]):
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert 'chunk 3' in err and 'CRC' in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize('damage', ['no metadata', 'truncated'])
+def test_a_bag_the_recorder_did_not_finish_says_recover(recorded, tmp_path, capsys, damage):
+    from formation_ros import cli
+    bag, mcap = copy_bag(recorded, tmp_path)
+    if damage == 'no metadata':
+        (bag / 'metadata.yaml').unlink()
+    else:
+        mcap.write_bytes(mcap.read_bytes()[:len(mcap.read_bytes()) // 2])
+    for argv in (['bag', 'info', str(bag)], ['report', str(bag)]):
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert 'Traceback' not in err and len(err.splitlines()) == 1, err
+        assert 'formation bag recover' in err

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from formation_ros.core import engine, step
-from formation_ros.core.scenario import read_parameter_file, scenario_from_parameters
+from formation_ros.core.scenario import (ScenarioError, read_parameter_file,
+                                         scenario_from_parameters)
 
 from conftest import config_path
 
@@ -59,13 +60,26 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
     flat = read_parameter_file(config_path(case['config']))
     flat.update(case['overrides'])
     flat['strategy'] = 'paper'          # the oracle is the paper's method (before lookahead)
+    if case['name'] == 'short_range':
+        # R_bar = 14 with Table 2's fixed P_x (17.05 from the reference): Theorem 1 cannot
+        # hold, and the scenario checks now refuse it at load (issue "Hardening")
+        with pytest.raises(ScenarioError, match='Theorem 1'):
+            scenario_from_parameters(flat)
+        return
     sc = scenario_from_parameters(flat)
     names = [rb.name for rb in sc.robots]
     starts = [[s['starts'][f'{n}.pose'] if f'{n}.pose' in s['starts'] else list(
         sc.robot(n).pose) for n in names] for s in case['samples']]
     got = engine.simulate(sc, starts)
     bad = []
+    # where the oracle's runner left eq. (19) for its fallback (|sin(gamma2 - gamma1)| below
+    # singular_threshold) the engine now keeps the paper's law while its command is within
+    # the bounds (issue "Hardening"): those runs may differ, and they are few
+    fell_back = [i for i, w in enumerate(case['samples']) if w['metrics']['singular_steps']]
+    assert len(fell_back) <= 0.1 * len(starts)          # 12 of the 340
     for i, (res, want) in enumerate(zip(got, case['samples'])):
+        if i in fell_back:
+            continue
         metrics = {k: v for k, v in res['metrics'].items()
                    if k in want['metrics']}
         # the oracle's events predate the phase's own T_r (the scenario's, in paper mode)

@@ -65,7 +65,7 @@ def test_sim_rejects_a_nan_twist_and_holds_the_last_good_command(capfd):
             assert all(math.isfinite(x) for x in sim.pose['follower1'])
         assert sim.rejected == 2
     err = capfd.readouterr().err
-    assert '/follower1/cmd_vel: twist.linear.x is not finite' in err
+    assert '/follower1/cmd_vel: message rejected, twist.linear.x (not finite)' in err
     assert 'twist.angular.z' in err or sim.rejected == 2   # throttled: at least the first
 
 
@@ -271,7 +271,7 @@ def test_the_lockstep_timeout_fires_with_the_defaults():
         killed = time.monotonic()
         g.spin_until(lambda: 'follower1' in sim.absent, 20, 'follower1 given up on')
         waited = time.monotonic() - killed
-        assert 10.0 <= waited < 12.0, waited
+        assert 9.5 <= waited < 12.0, waited       # (the step was out just before the kill)
         assert sim.resent >= 15                    # it did re-publish while it waited
         k0 = sim.k
         g.spin_until(lambda: sim.k >= k0 + 50, 30, 'the others go on')

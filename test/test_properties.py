@@ -37,6 +37,8 @@ def test_vr_command_is_finite(me, ref, v_r, rl, g1, g2):
        st.tuples(st.floats(6.6, 30.0), st.floats(6.6, 30.0)), omega_pq,
        st.floats(0.2, 5.0))
 def test_ll_command_is_finite_and_bounded(me, l1, l2, v1, v2, l_d, pq, T_r):
+    """Finite everywhere; the fallback's command within the bounds (the paper's own is
+    clipped by the saturation after it, finish_command)."""
     p, q = pq
     l0 = ll_distances(me, [l1, l2], 2.25)
     z0 = [a - b for a, b in zip(l_d, l0)]
@@ -44,7 +46,8 @@ def test_ll_command_is_finite_and_bounded(me, l1, l2, v1, v2, l_d, pq, T_r):
     res = ll_control(me, [l1, l2], [v1, v2], l_d, z0, alpha, p, q, 2.25,
                      v_bound=200.0, omega_bound=100.0)
     assert math.isfinite(res.v) and math.isfinite(res.omega)
-    assert abs(res.v) <= 200.0 and abs(res.omega) <= 100.0
+    if res.singular or res.singularity < 0.05:      # near the singular line: bounded
+        assert abs(res.v) <= 200.0 and abs(res.omega) <= 100.0
 
 
 @settings(max_examples=200, deadline=None)

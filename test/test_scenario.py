@@ -45,10 +45,12 @@ def test_bad_scenarios_are_refused_naming_the_cause(key, value, message):
 
 def test_eq24_is_checked_for_the_leaders_in_formation():
     # with (23) met (both > 6.5) eq. (24) fails only if the leaders are farther apart in
-    # formation than l_13^d + l_23^d: move follower 1 out to 28.3 from the reference
+    # formation than l_13^d + l_23^d: move follower 1 out to 28.3 from the reference (and
+    # R_bar out to 40, so that Theorem 1 holds for its slot)
     with pytest.raises(ScenarioError, match=r'eq\. \(24\)'):
         load_scenario(config_path('paper_outside'), [('follower1.clearance', [20.0, 20.0]),
-                                                     ('l_desired', [7.0, 7.0])])
+                                                     ('l_desired', [7.0, 7.0]),
+                                                     ('R_bar', 40.0)])
 
 
 def test_missing_robot_entry_is_named():

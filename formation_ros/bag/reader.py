@@ -1,10 +1,15 @@
 """A recorded run read back: the scenario, every robot's odometry at every step, the events
 and the modes, in the shape the report and the offline runner's JSON share."""
 
+import struct
 from pathlib import Path
 
 import yaml
-from rosbags.highlevel import AnyReader
+from mcap.exceptions import McapError
+from mcap.records import Chunk
+from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2.errors import ReaderError
 from rosbags.typesys import Stores, get_typestore
 
 from ..core.kinematics import quaternion_to_yaw
@@ -24,10 +29,72 @@ def find_bag(path):
     return p
 
 
+class BagError(ValueError):
+    """A bag that cannot be read as it is: what is wrong, and what can rebuild it."""
+
+
+def recover_hint(bag):
+    return f'`formation bag recover {bag}` rebuilds a readable bag from the complete chunks'
+
+
+def damaged_chunks(mcap_path):
+    """The chunks of an MCAP file whose CRC-32 does not match their records (the recorder
+    writes one for each), as lines naming their time span and messages; raises BagError
+    when the file's records themselves cannot be followed."""
+    bad = []
+    with open(mcap_path, 'rb') as f:
+        try:
+            for k, rec in enumerate(r for r in StreamReader(f, emit_chunks=True).records
+                                    if isinstance(r, Chunk)):
+                if rec.uncompressed_crc == 0:
+                    continue            # written without a CRC: nothing to check against
+                try:
+                    get_chunk_data_stream(rec, validate_crc=True)
+                except CRCValidationError:
+                    span = (rec.message_start_time, rec.message_end_time)
+                    bad.append(f'chunk {k} (messages recorded {span[0] * 1e-9:.3f} .. '
+                               f'{span[1] * 1e-9:.3f} s since the epoch, '
+                               f'{rec.uncompressed_size} bytes)')
+        except (McapError, struct.error, ValueError, EOFError) as exc:
+            raise BagError(f'{mcap_path}: the file is damaged at byte {f.tell()} '
+                           f'({type(exc).__name__}: {exc}); {recover_hint(mcap_path)}') \
+                from None
+    return bad
+
+
+def check_bag(bag):
+    """A readable bag folder, or one BagError saying what is wrong and what can help."""
+    bag = Path(bag)
+    if not bag.exists():
+        raise BagError(f'{bag}: no such run or bag folder')
+    files = sorted(bag.glob('*.mcap')) if bag.is_dir() else []
+    if not files:
+        raise BagError(f'{bag}: no .mcap file: not a bag folder (expected a run folder with '
+                       'bag/, a bag folder or its .mcap)')
+    if not (bag / 'metadata.yaml').exists():
+        raise BagError(f'{bag}: no metadata.yaml (the recorder did not finish: killed, or '
+                       f'out of space); {recover_hint(bag)}')
+    for f in files:
+        bad = damaged_chunks(f)
+        if bad:
+            raise BagError(f'{f}: {len(bad)} chunk(s) fail their CRC, the messages in them '
+                           f'are damaged: {"; ".join(bad)}')
+
+
 def read_bag(path):
     """{'parameters', 'events', 'trajectory', 'counts'} from a bag; trajectory at every step
-    (the stamps at which every robot's odometry was recorded)."""
+    (the stamps at which every robot's odometry was recorded). A bag that cannot be read
+    as it is raises BagError (check_bag)."""
     bag = find_bag(path)
+    check_bag(bag)
+    try:
+        return _read_bag(bag)
+    except (AnyReaderError, ReaderError, McapError, struct.error, EOFError) as exc:
+        raise BagError(f'{bag}: cannot be read ({type(exc).__name__}: {exc}); '
+                       f'{recover_hint(bag)}') from None
+
+
+def _read_bag(bag):
     typestore = get_typestore(Stores.ROS2_JAZZY)
     params, events, counts, dropped = None, [], {}, {}
     odom, modes = {}, {}

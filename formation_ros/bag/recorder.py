@@ -11,8 +11,11 @@ Discovery: once every subscription has matched its publisher the recorder latche
 /recorder/ready; a sim started with wait_for_recorder waits for it before step 0.
 """
 
+import contextlib
 import os
+import struct
 import time
+import zlib
 
 import yaml
 from rclpy.node import Node
@@ -49,13 +52,42 @@ def import_type(name):
     return getattr(__import__(f'{pkg}.msg', fromlist=[cls]), cls)
 
 
+# a chunk record: opcode (1), length (8), start and end time (8 + 8), uncompressed size (8),
+# then the CRC-32 of the uncompressed records (4), which rosbags leaves 0 ("not computed")
+CHUNK_CRC_OFFSET = 1 + 8 + 8 + 8 + 8
+
+
+def with_chunk_crcs(storage):
+    """Make rosbags' MCAP storage write each chunk's CRC, so that a reader can tell which
+    messages a damaged file lost (bag.reader.damaged_chunks)."""
+    close_chunk = storage.close_chunk
+
+    def close_chunk_with_crc():
+        data = storage.chunk.bio.getvalue()
+        start = storage.bio.tell()
+        close_chunk()
+        end = storage.bio.tell()
+        bio = storage.bio
+        try:
+            bio.seek(start + CHUNK_CRC_OFFSET)
+            bio.write(struct.pack('<I', zlib.crc32(data)))
+        except (OSError, ValueError, AttributeError):   # not seekable: the CRC stays 0
+            pass
+        finally:
+            with contextlib.suppress(OSError, ValueError, AttributeError):
+                bio.seek(end)
+    storage.close_chunk = close_chunk_with_crc
+
+
 class BagWriter:
-    """rosbags' MCAP Writer with periodic chunk flushes and one clear error on failure."""
+    """rosbags' MCAP Writer with periodic chunk flushes, chunk CRCs and one clear error on
+    failure."""
 
     def __init__(self, path):
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
+        with_chunk_crcs(self.writer.storage)
         self.path = path
         self.count = 0
         self.error = None

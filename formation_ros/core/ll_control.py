@@ -82,11 +82,12 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
     (``attractor``: the paper's eq. 17 or the robust law with ``robustness``, ``band``).
 
     ``z0`` are the errors l_d - l at the start of the phase and ``alpha`` the gains from
-    ``attractor_gain``. The paper's law as printed wherever its command is finite and within
-    (v_bound, omega_bound); only where it is not (B_ll singular or nearly so) the inverse is
-    replaced by damped least squares, damping D * singular_threshold, and the command
-    clipped to the bounds (``singular``: the fallback acted), so the command is finite and
-    bounded wherever the robots are. ``singularity`` = |sin(gamma_2 - gamma_1)|.
+    ``attractor_gain``. The paper's law as printed wherever its command is finite, and near
+    the singular line (|sin(gamma2 - gamma1)| = ``singularity`` < singular_threshold) while it
+    is within (v_bound, omega_bound); only where it has no finite answer, or near the line
+    beyond the bounds, the inverse is replaced by damped least squares (damping D *
+    singular_threshold) clipped to the bounds (``singular``: the fallback acted). So the
+    command is finite wherever the robots are; the saturation after clips the rest.
     """
     g1, g2 = ll_geometry(pose3, leader_poses, D)
     l1, c1, s1, cp1 = g1
@@ -102,7 +103,10 @@ def ll_control(pose3, leader_poses, leader_speeds, l_desired, z0, alpha, p, q, D
     if l1 != 0.0 and l2 != 0.0 and det != 0.0:
         v = (b22 * rhs1 - b12 * rhs2) / det
         omega = (b11 * rhs2 - b21 * rhs1) / det
-    singular = not (abs(v) <= v_bound and abs(omega) <= omega_bound)    # also a NaN
+    # the fallback where eq. (19) has no finite answer, or near the singular line where its
+    # answer leaves the bounds; elsewhere the paper's command (saturation clips it after)
+    singular = not (math.isfinite(v) and math.isfinite(omega)) or (
+        sing < singular_threshold and not (abs(v) <= v_bound and abs(omega) <= omega_bound))
     if singular:
         # damped least squares: u = (B^T B + mu^2 I)^-1 B^T rhs, bounded for any B
         mu2 = (D * singular_threshold) ** 2
