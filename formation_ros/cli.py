@@ -74,9 +74,14 @@ def compare_events(offline, path, tol=1e-9):
 
 
 def cmd_robots(args):
-    """Robot names of a scenario, the reference first: for the shell scripts."""
-    sc = load_scenario(resolve_config(args.config))
+    """Robot names of a scenario (with its overrides, checked), the reference first; with
+    --describe a second line saying what runs: for the shell scripts."""
+    sc = _scenario(args)
     print(' '.join(rb.name for rb in sc.robots))
+    if args.describe:
+        step = (f'lockstep, dt = {sc.dt:g} s' if sc.mode == 'lockstep' else
+                f'realtime at {sc.rate:g} Hz (a step of {1.0 / sc.rate:g} s)')
+        print(f'{step}, {sc.duration:g} s, strategy {sc.strategy}')
     return 0
 
 
@@ -303,6 +308,9 @@ def build_parser():
     pg.set_defaults(func=cmd_progress)
     rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
     rb.add_argument('config')
+    rb.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+    rb.add_argument('--describe', action='store_true',
+                    help='a second line: the mode and its step, the duration, the strategy')
     rb.set_defaults(func=cmd_robots)
     return parser
 

@@ -54,7 +54,14 @@ try:
     print(resolve_config(sys.argv[1]))
 except OSError as exc:
     sys.exit(f"run_graph: {exc}")' "$scenario")" || exit 2
-robots=($(formation robots "$config")) || exit 2
+# the scenario with this run's parameters, checked before any process starts (one line if
+# not); the second line says what runs (realtime steps at its rate, not at dt)
+sets=(--set "dt=$dt" --set "mode=$mode")
+[ -n "$duration" ] && sets+=(--set "duration=$duration")
+for ((i = 1; i < ${#extra[@]}; i += 2)); do sets+=(--set "${extra[$i]/:=/=}"); done
+described="$(formation robots "$config" "${sets[@]}" --describe)" || exit 2
+robots=($(head -n 1 <<<"$described"))
+what="$(tail -n 1 <<<"$described")"
 name="$(basename "${config%.*}")"
 out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"
 if [ -e "$out/pids" ]; then   # its logs would be read as this run's (and a bag not overwritten)
@@ -94,7 +101,7 @@ stop_recorder() {
 }
 trap 'stop_all; stop_recorder; exit 130' INT TERM
 
-echo "formation_ros: $name through the node graph ($mode, dt = $dt s), domain $ROS_DOMAIN_ID"
+echo "formation_ros: $name through the node graph ($what), domain $ROS_DOMAIN_ID"
 echo "formation_ros: output in $out"
 simargs=()
 if [ "$record" -eq 1 ]; then
@@ -124,13 +131,14 @@ fi
 
 # lockstep: the sim reports the end by exiting (the world: by its log; it stays up for the
 # supervisor's latched events); every other process must still be alive
-status=0
+status=0; died=""
 while kill -0 "$sim_pid" 2>/dev/null && { [ "$layout" = nodes ] || ! sim_done; }; do
   for i in "${!pids[@]}"; do
     if ! kill -0 "${pids[$i]}" 2>/dev/null && [ "${pids[$i]}" != "$sim_pid" ]; then
       wait "${pids[$i]}"; rc=$?
       echo "formation_ros: ${labels[$i]} exited early with $rc (see $out/${labels[$i]}.log)" >&2
       tail -n 5 "$out/${labels[$i]}.log" >&2
+      died="${labels[$i]}"
       status=1; kill -INT "$sim_pid" 2>/dev/null
       break 2
     fi
@@ -149,7 +157,7 @@ fi
 
 if [ "$status" -eq 0 ]; then
   formation events --wait 30 --json "$out/events.json" \
-    --title "Collision information ($name; node graph, $mode, dt = $dt s, published by the supervisor)" \
+    --title "Collision information ($name; node graph, $what; published by the supervisor)" \
     || status=1
 fi
 stop_all
@@ -173,6 +181,13 @@ for i in "${!pids[@]}"; do
     status=1
   fi
 done
-stop_recorder || status=1
+stop_recorder || { status=1; died="${died:-recorder}"; }
 grep -h "\[sim\]: done:" "$simlog" | sed 's/^.*\[sim\]: /sim: /'
+if [ -n "$died" ]; then   # the last line says it: the run is not a result
+  step="$(grep -ho 'progress: step [0-9]*' "$simlog" | tail -n 1 | grep -o '[0-9]*$')"
+  at="$(python -c 'import sys; print(f"{int(sys.argv[1] or 0) * float(sys.argv[2]):g}")' "${step:-0}" "$dt")"
+  hint=""
+  [ "$died" = recorder ] && hint="; the bag may lack its end: formation bag recover $out/bag"
+  echo "formation_ros: run cut short at about t = $at s: $died died$hint" >&2
+fi
 exit "$status"

@@ -159,3 +159,18 @@ def test_run_graph_takes_a_domain_no_other_run_holds(tmp_path):
     got = subprocess.run(['bash', '-c', show], env={**env, 'ROS_DOMAIN_ID': '7'},
                          capture_output=True, text=True)
     assert got.stdout.split() == ['7']
+
+
+def test_a_run_cut_short_says_so_in_its_verdict(outside_run):
+    from formation_ros.report.metrics import verdict
+    params = dict(outside_run['parameters'])
+    traj = outside_run['trajectory']
+    whole = verdict(params, outside_run['metrics'], traj)
+    assert whole[0][:2] == ('run complete', 'PASS')
+    k = len(traj['t']) // 3
+    cut = {'t': traj['t'][:k], 'robots': {n: p[:k] for n, p in traj['robots'].items()},
+           'mode': {n: m[:k] for n, m in traj['mode'].items()}}
+    check, state, why = verdict(params, outside_run['metrics'], cut)[0]
+    assert (check, state) == ('run complete', 'FAIL') and 'run cut short at t = ' in why
+    cut_metrics = dict(outside_run['metrics'], cut_short=2.5)     # Ctrl-C in formation run
+    assert 'run cut short at t = 2.5 s' in verdict(params, cut_metrics, traj)[0][2]

@@ -14,7 +14,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from ..core.kinematics import quaternion_to_yaw
 from ..core.scenario import flatten
-from ..nodes.topics import EVENTS_TOPIC
+from ..nodes.events import since_origin
+from ..nodes.topics import EVENTS_TOPIC, ORIGIN_TOPIC
 from ..nodes.wire import parse_event, stamp_to_ns
 from .recorder import SCENARIO_TOPIC
 
@@ -97,11 +98,13 @@ def read_bag(path):
 def _read_bag(bag):
     typestore = get_typestore(Stores.ROS2_JAZZY)
     params, events, counts, dropped = None, [], {}, {}
-    odom, modes = {}, {}
+    odom, modes, origin = {}, {}, 0
     with AnyReader([bag], default_typestore=typestore) as reader:
         for conn, _, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.topic == SCENARIO_TOPIC:
+            if conn.topic == ORIGIN_TOPIC:
+                origin = stamp_to_ns(reader.deserialize(raw, conn.msgtype).clock)
+            elif conn.topic == SCENARIO_TOPIC:
                 doc = yaml.safe_load(reader.deserialize(raw, conn.msgtype).data)
                 params = flatten(doc['/**']['ros__parameters'])
             elif conn.topic == EVENTS_TOPIC or conn.topic.endswith('/events'):
@@ -128,7 +131,8 @@ def _read_bag(bag):
         raise ValueError(f'{bag}: no {SCENARIO_TOPIC} message: not a formation_ros recording')
     names = list(params['robots'])
     stamps = sorted(set.intersection(*(set(odom.get(n, {})) for n in names)))
-    traj = {'t': [s * 1e-9 for s in stamps],
+    # times since the run's origin (a realtime run stamps wall time; lockstep's origin is 0)
+    traj = {'t': [(s - origin) * 1e-9 for s in stamps],
             'robots': {n: [list(odom[n][s]) for s in stamps] for n in names},
             'mode': {n: _mode_series(modes.get(n, []), stamps) for n in names}}
     # de-duplicate re-published latched events (a late match replays history)
@@ -138,7 +142,8 @@ def _read_bag(bag):
         if key not in seen:
             seen.add(key)
             unique.append(e)
-    return {'parameters': params, 'events': [e.as_dict() for e in unique],
+    unique = since_origin(unique, origin)
+    return {'parameters': params, 'events': [e.as_dict() for e in unique], 'origin_ns': origin,
             'trajectory': traj, 'counts': counts, 'bag': str(bag),
             'relay_gaps': {n: {'steps': counts.get(f'/{n}/supervision', 0),
                                'steps_missing_a_relay': k} for n, k in dropped.items()}}

@@ -1,28 +1,45 @@
 """Collect what the supervisor published on /supervisor/events (latched), as core Events."""
 
+import dataclasses
 import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock as ClockMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from . import qos
-from .wire import parse_event
+from .topics import ORIGIN_TOPIC
+from .wire import parse_event, stamp_to_ns
 
 
 class EventListener(Node):
     def __init__(self, **kwargs):
         super().__init__('formation_events', **kwargs)
         self.events = []
+        self.origin = None          # the run's step 0 stamp [ns] (the sim latches it)
         self.sub = self.create_subscription(DiagnosticArray, '/supervisor/events',
                                             lambda m: self.events.append(parse_event(m)),
                                             qos.EVENTS)
+        self.create_subscription(ClockMsg, ORIGIN_TOPIC, self.on_origin, qos.LATCHED)
+
+    def on_origin(self, msg):
+        self.origin = stamp_to_ns(msg.clock)
+
+
+def since_origin(events, origin_ns):
+    """Events with their times since the run's origin (realtime runs stamp wall time; a
+    lockstep run's origin is 0)."""
+    if not origin_ns:
+        return list(events)
+    return [dataclasses.replace(e, t=e.t - origin_ns * 1e-9) for e in events]
 
 
 def collect_events(wait=5.0, settle=1.0, args=None):
-    """Events published so far: wait up to ``wait`` s for the supervisor, then ``settle`` s
-    for its latched history. Returns (events, matched)."""
+    """Events published so far, their times since the run's origin: wait up to ``wait`` s
+    for the supervisor, then ``settle`` s for its latched history. Returns (events,
+    matched)."""
     ctx = rclpy.Context()
     rclpy.init(args=args, context=ctx)
     node = executor = None
@@ -37,7 +54,7 @@ def collect_events(wait=5.0, settle=1.0, args=None):
         end = time.monotonic() + (settle if matched else 0.0)
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        return sorted(node.events, key=lambda e: e.t), matched
+        return sorted(since_origin(node.events, node.origin), key=lambda e: e.t), matched
     finally:
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)

@@ -29,6 +29,7 @@ from . import node_params, qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
 from .cdr import OdometryWriter, decode_twist, decode_twist_stamped
+from .topics import ORIGIN_TOPIC
 from .wire import DECODE_ERRORS, RejectCounter, set_stamp
 
 OWN = node_params.SIM
@@ -73,6 +74,7 @@ class SimNode(Node):
         self.next_graph_check = 0.0
         self.next_progress = 0.0
         self.next_clock = 0
+        self.origin_sent = False
         stamped = self.cfg['cmd_vel_stamped']
         self.odom_pub = {}
         self.cmd_sub = {}
@@ -85,6 +87,7 @@ class SimNode(Node):
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
         self.in_process = []        # (ready, take, after) of readers in this process
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+        self.origin_pub = self.create_publisher(ClockMsg, ORIGIN_TOPIC, qos.LATCHED)
         self.recorder_ready = not self.cfg['wait_for_recorder']
         if not self.recorder_ready:
             self.create_subscription(Bool, '/recorder/ready', self.on_recorder_ready,
@@ -143,6 +146,11 @@ class SimNode(Node):
                 self.clock_pub.publish(clk)
         else:                       # realtime: the ground truth is stamped with the wall
             ns = self.get_clock().now().nanoseconds
+        if self.k == 0 and not self.origin_sent:
+            self.origin_sent = True
+            origin = ClockMsg()
+            set_stamp(origin.clock, ns)
+            self.origin_pub.publish(origin)
         self.publish_odometry(ns)
         self.step_wall = self.resend_wall = time.monotonic()
 

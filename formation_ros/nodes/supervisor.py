@@ -14,6 +14,7 @@ costs more than anything else the supervisor does in a step (docs/performance.md
 
 import collections
 import random
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
@@ -36,6 +37,10 @@ from .wire import (RejectCounter, decoded, heard_from, make_event, make_links, m
 
 
 OWN = node_params.SUPERVISOR
+
+
+# realtime: incomplete ticks kept while waiting for their last odometry
+INBOX_TICKS = 8
 
 
 class SupervisorNode(Node):
@@ -61,6 +66,7 @@ class SupervisorNode(Node):
         self.hears_all = sc.safety_filter != 'none'
         self.everyone = {n: [o for o in self.names if o != n] for n in self.followers}
         self.inbox = {}
+        self.last_step_wall = 0.0   # realtime: when the last step was taken (monotonic)
         self.latest = {}            # realtime: the newest odometry of each robot
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
         self.held = {}              # in-process odometry: follower -> its step's supervision
@@ -124,14 +130,34 @@ class SupervisorNode(Node):
         return self.good.get(d.robot)
 
     def on_odom_realtime(self, data, topic='odometry'):
+        """Realtime: supervision follows the odometry as it arrives, a step as soon as every
+        robot's odometry of one sim tick (one stamp) is in; the timer steps only when no
+        tick has been complete for 1.5 periods (a message lost)."""
         d = decoded(self.rejects, topic, decode, data)
         good = None if d is None else self.checked(d)
-        if good is not None:
-            self.latest[good.robot] = good
+        if good is None:
+            return
+        self.latest[good.robot] = good
+        if good is not d:           # a rejected message's stand-in belongs to no tick
+            return
+        tick = self.inbox.setdefault(d.ns, {})
+        tick[d.robot] = d
+        if len(tick) < len(self.names):
+            if len(self.inbox) > INBOX_TICKS:       # ticks that will not complete
+                del self.inbox[min(self.inbox)]
+            return
+        for old in [k for k in self.inbox if k <= d.ns]:
+            del self.inbox[old]
+        self.last_step_wall = time.monotonic()
+        self.step(d.ns, tick)
 
     def on_timer(self):
-        """Realtime: a step at every period with the newest odometry of every robot."""
-        if len(self.latest) == len(self.names):
+        """Realtime fallback: no complete tick for 1.5 periods -> a step with the newest
+        odometry of every robot."""
+        now = time.monotonic()
+        if len(self.latest) == len(self.names) and \
+                now - self.last_step_wall > 1.5 / self.sc.rate:
+            self.last_step_wall = now
             self.step(self.get_clock().now().nanoseconds, dict(self.latest))
 
     def on_odom(self, data, topic='odometry'):

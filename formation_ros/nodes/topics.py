@@ -14,13 +14,17 @@ EVENTS_TOPIC = '/supervisor/events'
 LINKS_TOPIC = '/supervisor/links'
 MARKERS_TOPIC = '/supervisor/markers'
 DISTANCES_TOPIC = '/supervisor/distances'
+# the stamp of the run's step 0 (latched, by the sim): realtime stamps are wall time, and
+# the tools print times since this origin
+ORIGIN_TOPIC = '/formation/origin'
 FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 
 
 def graph_topics(scenario, cmd_vel_stamped=True):
     """[(topic, type name, QoSProfile)] of every topic the graph of ``scenario`` publishes."""
     ref = scenario.reference.name
-    out = [('/clock', CLOCK, qos.CLOCK), (EVENTS_TOPIC, DIAGNOSTICS, qos.EVENTS),
+    out = [('/clock', CLOCK, qos.CLOCK), (ORIGIN_TOPIC, CLOCK, qos.LATCHED),
+           (EVENTS_TOPIC, DIAGNOSTICS, qos.EVENTS),
            (LINKS_TOPIC, DIAGNOSTICS, qos.LATCHED), (MARKERS_TOPIC, MARKERS, qos.LATCHED),
            (DISTANCES_TOPIC, FLOAT_ARRAY, qos.STREAM)]
     for rb in scenario.robots:

@@ -65,6 +65,23 @@ def communication_check(run, baseline):
             f'(without losses {b["min_distance"]["value"]:.4f}); final |z_e|: {fe}')
 
 
+def run_complete(params, metrics, t):
+    """Did the run reach its duration? A process that died (or Ctrl-C) cuts it short; the
+    other checks are then of what was recorded."""
+    duration = params.get('duration')
+    step = params.get('dt', 0.0) if params.get('mode', 'lockstep') == 'lockstep' else \
+        1.0 / params.get('rate', 100.0)
+    end = metrics.get('cut_short')
+    if end is None and len(t) and duration is not None and t[-1] < duration - 2 * step - 1e-9:
+        end = float(t[-1])
+    if end is None:
+        return ('run complete', 'PASS', f'recorded to t = {t[-1] if len(t) else 0:g} s '
+                f'of {duration:g} s' if duration is not None else 'recorded')
+    return ('run complete', 'FAIL', f'run cut short at t = {end:g} s of {duration:g} s (a '
+            'process died or the run was stopped): the checks below are of 0 - '
+            f'{end:g} s')
+
+
 def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=0.05):
     """[(check, 'PASS'|'FAIL'|'INFO', the numbers behind it)]."""
     D, d, R_bar = params['D'], params['d'], params['R_bar']
@@ -77,7 +94,7 @@ def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=
     far = max(metrics['max_distance_from_reference'].items(), key=lambda kv: kv[1])
     ll = metrics['ll_target_error_max']
     worst_form = max(metrics['final_formation_error'].items(), key=lambda kv: kv[1])
-    return [
+    return [run_complete(params, metrics, t)] + [
         ('physical contact', 'PASS' if md['value'] > 2 * D else 'FAIL',
          f"closest {md['pair']} {md['value']:.4f} at t = {md['t']:.4f}; bodies touch at "
          f'2D = {2 * D:g}'),
