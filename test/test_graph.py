@@ -75,6 +75,10 @@ def test_shell_script_realtime_world_process_ends_cleanly(tmp_path):
          '--no-record'], capture_output=True, text=True, timeout=180, env=env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'done: 50 steps' in (out / 'world.log').read_text()
+    assert 'realtime at 50 Hz (a step of 0.02 s)' in proc.stdout     # what runs, not dt
+    rows = [line.split() for line in proc.stdout.splitlines()
+            if line.split() and line.split()[0].isdigit()]
+    assert rows and all(0.0 <= float(r[1]) < 1.5 for r in rows)      # since the origin
     for name in ('world', 'reference', 'follower1', 'follower2'):
         assert 'Traceback' not in (out / f'{name}.log').read_text()
 
