@@ -75,8 +75,11 @@ def compare_events(offline, path, tol=1e-9):
 
 def cmd_robots(args):
     """Robot names of a scenario (with its overrides, checked), the reference first; with
-    --describe a second line saying what runs: for the shell scripts."""
-    sc = _scenario(args)
+    --describe a second line saying what runs: for the shell scripts. The nodes' own
+    parameters among the overrides (node_params) are theirs, not the scenario's."""
+    from .nodes.node_params import ALL
+    sc = load_scenario(resolve_config(args.config),
+                       [(k, v) for k, v in _overrides(args) if k not in ALL])
     print(' '.join(rb.name for rb in sc.robots))
     if args.describe:
         step = (f'lockstep, dt = {sc.dt:g} s' if sc.mode == 'lockstep' else

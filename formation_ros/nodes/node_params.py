@@ -31,6 +31,9 @@ SUPERVISOR = {
     'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
     'max_stamp_age': (1.0, 'reject odometry stamped more than this [s] in the past'),
     'max_stamp_lead': (0.5, 'reject odometry stamped more than this [s] in the future'),
+    'realtime_supervision': ('on_arrival', "realtime: 'on_arrival', a step as soon as a sim "
+                             "tick's odometry is in; 'timer', a step at every period with the "
+                             'newest odometry'),
 }
 
 FOLLOWER = {

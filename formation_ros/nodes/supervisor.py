@@ -87,6 +87,10 @@ class SupervisorNode(Node):
         if self.cfg['relay_delay'] < 0.0:
             raise ScenarioError(f"relay_delay: must be >= 0, got {self.cfg['relay_delay']}")
         self.rng = random.Random(self.cfg['fault_seed'])
+        if self.cfg['realtime_supervision'] not in ('on_arrival', 'timer'):
+            raise ScenarioError("realtime_supervision: expected 'on_arrival' or 'timer', got "
+                                f"{self.cfg['realtime_supervision']!r}")
+        self.on_arrival = self.cfg['realtime_supervision'] == 'on_arrival'
         self.history = {n: collections.deque() for n in self.names}   # for relay_delay
         self.good = {}              # the last good odometry message of each robot
         self.rejects = RejectCounter(self)
@@ -138,7 +142,7 @@ class SupervisorNode(Node):
         if good is None:
             return
         self.latest[good.robot] = good
-        if good is not d:           # a rejected message's stand-in belongs to no tick
+        if good is not d or not self.on_arrival:    # a stand-in belongs to no tick
             return
         tick = self.inbox.setdefault(d.ns, {})
         tick[d.robot] = d
@@ -155,8 +159,8 @@ class SupervisorNode(Node):
         """Realtime fallback: no complete tick for 1.5 periods -> a step with the newest
         odometry of every robot."""
         now = time.monotonic()
-        if len(self.latest) == len(self.names) and \
-                now - self.last_step_wall > 1.5 / self.sc.rate:
+        late = 1.5 / self.sc.rate if self.on_arrival else 0.0
+        if len(self.latest) == len(self.names) and now - self.last_step_wall > late:
             self.last_step_wall = now
             self.step(self.get_clock().now().nanoseconds, dict(self.latest))
 

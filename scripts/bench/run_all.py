@@ -116,14 +116,16 @@ def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=F
     return out
 
 
-def realtime_latency(path, seconds):
-    """Realtime at 100 Hz with the recorder: latencies from the bag."""
+def realtime_latency(path, seconds, supervision='on_arrival'):
+    """Realtime at 100 Hz with the recorder: latencies from the bag. ``supervision``: the
+    supervisor's realtime_supervision."""
     import numpy as np
     from formation_ros.bag.reader import find_bag
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     out = procs_rate(path, 0.01, int(seconds * 100), mode='realtime',
-                     extra=['-p', 'rate:=100.0'], record=True)
+                     extra=['-p', 'rate:=100.0', '-p', f'realtime_supervision:={supervision}'],
+                     record=True)
     odom, cmds = {}, {}
     with AnyReader([find_bag(out)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
         for c, t, raw in r.messages():
@@ -161,6 +163,8 @@ def main():
     ap.add_argument('--graph-steps', type=int, default=2000)
     ap.add_argument('--realtime-seconds', type=float, default=60.0)
     ap.add_argument('--skip-procs', action='store_true')
+    ap.add_argument('--only-realtime', action='store_true',
+                    help='only the realtime latency, for each supervision (on_arrival, timer)')
     ap.add_argument('--repeats', type=int, default=3,
                     help='runs of procs and of the floor per size (their median is reported)')
     args = ap.parse_args()
@@ -168,6 +172,8 @@ def main():
     tmp = tempfile.mkdtemp(prefix='bench_')
     print(f'formation_ros benchmarks, {datetime.now():%Y-%m-%d %H:%M}, {platform.node()}, '
           f'{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}')
+    if args.only_realtime:
+        return realtime_table(sizes, tmp, args.realtime_seconds)
     rows = []
     for n in sizes:
         path = scenario_file(n, tmp)
@@ -227,16 +233,29 @@ def main():
                   f"({fruns}) | {r['procs'] / r['floor']:.2f} | "
                   f"{r['procs-nodes'] / r['floor']:.2f} |")
     if args.realtime_seconds > 0:
-        print(f'\nrealtime, 100 Hz, recorder on, {args.realtime_seconds:g} s each, one process '
-              'per robot and the world: latency from a follower\'s odometry to the command it '
-              'causes, and missed sim periods (more than 1.5x late)\n')
-        print('| followers | p50 ms | p99 ms | max ms | missed periods |')
-        print('| --- | --- | --- | --- | --- |')
-        for n in sizes:
-            rt = realtime_latency(scenario_file(n, tmp), args.realtime_seconds)
-            print(f"| {n} | {rt['p50']:.2f} | {rt['p99']:.2f} | {rt['max']:.2f} | "
-                  f"{rt['missed']} of {rt['periods']} "
-                  f"({100.0 * rt['missed'] / max(rt['periods'], 1):.1f}%) |", flush=True)
+        realtime_table(sizes, tmp, args.realtime_seconds)
+
+
+def realtime_table(sizes, tmp, seconds):
+    """The realtime latency of each size, the supervision on arrival (the default) and on
+    its timer (before), alternating in this one run; p99 ratio timer / on arrival."""
+    print(f'\nrealtime, 100 Hz, recorder on, {seconds:g} s each, one process per robot and '
+          'the world: latency from a follower\'s odometry to the command it causes, and '
+          'missed sim periods (more than 1.5x late)\n')
+    print('| followers | supervision | p50 ms | p99 ms | max ms | missed periods | '
+          'p99 timer / on arrival |')
+    print('| --- | --- | --- | --- | --- | --- | --- |')
+    for n in sizes:
+        got = {}
+        for supervision in ('on_arrival', 'timer'):
+            rt = got[supervision] = realtime_latency(scenario_file(n, tmp), seconds,
+                                                     supervision)
+            ratio = (f"{got['timer']['p99'] / got['on_arrival']['p99']:.1f}"
+                     if supervision == 'timer' else '')
+            print(f"| {n} | {supervision} | {rt['p50']:.2f} | {rt['p99']:.2f} | "
+                  f"{rt['max']:.2f} | {rt['missed']} of {rt['periods']} "
+                  f"({100.0 * rt['missed'] / max(rt['periods'], 1):.1f}%) | {ratio} |",
+                  flush=True)
 
 
 if __name__ == '__main__':
