@@ -30,7 +30,7 @@ setup(
             'world = formation_ros.nodes.world:main',
             'reference = formation_ros.nodes.reference:main',
             'follower = formation_ros.nodes.follower:main',
-            'recorder = formation_ros.bag.recorder:main',
+            'recorder = formation_ros.nodes.recorder:main',
         ],
     },
 )

@@ -30,7 +30,7 @@ def build_graph(context, robots, reference, sim_time=True, record=None, world=Fa
     st = [Parameter('use_sim_time', value=sim_time)]
     nodes = []
     if record is not None:
-        from .bag.recorder import RecorderNode
+        from .nodes.recorder import RecorderNode
         nodes.append(RecorderNode(context=context,
                                   parameter_overrides=[Parameter('output', value=str(record))]))
     supervisor = SupervisorNode(context=context, parameter_overrides=st,

@@ -9,7 +9,7 @@ from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 
 from formation_ros.core.kinematics import yaw_to_quaternion
-from formation_ros.nodes.wire import set_stamp
+from formation_ros.wire.messages import set_stamp
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 

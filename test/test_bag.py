@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_typestore
 from formation_ros.bag.recover import recover
 from formation_ros.core.scenario import load_scenario
 from formation_ros.graph import run_in_process
-from formation_ros.nodes import qos
+from formation_ros.wire import qos
 from formation_ros.report.report import load_run, make_report
 from formation_ros.report.table import collision_rows
 from formation_ros.runner import run_scenario
@@ -104,7 +104,7 @@ def test_sigkilled_recorder_is_recovered_losing_at_most_0_2_s(tmp_path):
     domain = fresh_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.Popen(
-        [sys.executable, '-m', 'formation_ros.bag.recorder'] +
+        [sys.executable, '-m', 'formation_ros.nodes.recorder'] +
         params_args(PATH, output=str(bag)), cwd=ROOT, env=env,
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     rt = RosTest(domain=domain)

@@ -14,7 +14,7 @@ from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.reference import ReferenceNode
 from formation_ros.nodes.sim import SimNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import make_supervision, set_stamp
+from formation_ros.wire.messages import make_supervision, set_stamp
 
 from conftest import config_path
 from ros_helpers import RosTest, make_odometry, params_args

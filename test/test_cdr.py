@@ -6,7 +6,7 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 
-from formation_ros.nodes.cdr import MarkerData, OdometryWriter, decode, encode_marker_array
+from formation_ros.wire.cdr import MarkerData, OdometryWriter, decode, encode_marker_array
 
 from ros_helpers import make_marker_array, make_odometry
 
@@ -43,9 +43,9 @@ def test_decode_reads_any_frame_and_non_finite_values():
 def test_twist_stamped_codec_equals_rclpy(robot):
     from geometry_msgs.msg import Twist, TwistStamped
 
-    from formation_ros.nodes.cdr import (TwistStampedWriter, decode_twist,
+    from formation_ros.wire.cdr import (TwistStampedWriter, decode_twist,
                                               decode_twist_stamped)
-    from formation_ros.nodes.wire import set_stamp
+    from formation_ros.wire.messages import set_stamp
     msg = TwistStamped()
     set_stamp(msg.header.stamp, 98_765_432_100)
     msg.header.frame_id = f'{robot}/base_link'
@@ -70,9 +70,9 @@ def test_twist_stamped_codec_equals_rclpy(robot):
 def test_diagnostic_array_codec_equals_rclpy(statuses, frame):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-    from formation_ros.nodes.cdr import (Status, decode_diagnostic_array,
+    from formation_ros.wire.cdr import (Status, decode_diagnostic_array,
                                          encode_diagnostic_array)
-    from formation_ros.nodes.wire import set_stamp
+    from formation_ros.wire.messages import set_stamp
     ns = 7_000_000_123
     msg = DiagnosticArray()
     set_stamp(msg.header.stamp, ns)
@@ -91,7 +91,7 @@ def test_diagnostic_array_codec_equals_rclpy(statuses, frame):
 
 
 def test_diagnostic_array_decode_refuses_a_truncated_message():
-    from formation_ros.nodes.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
+    from formation_ros.wire.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
     data = encode_diagnostic_array(5, [Status(0, 'follower1', 'vr', '', (('relayed', ''),))])
     for cut in (len(data) - 1, len(data) - 9, 12):
         with pytest.raises(ValueError, match='diagnostics'):
@@ -101,7 +101,7 @@ def test_diagnostic_array_decode_refuses_a_truncated_message():
 def test_diagnostic_array_memo_reuses_only_the_very_same_status():
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from formation_ros.nodes.cdr import Status, encode_diagnostic_array
+    from formation_ros.wire.cdr import Status, encode_diagnostic_array
     a = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))
     b = Status(0, 'follower1', 'll', '', (('leader1', 'follower2'), ('case', 'outside')))
     heard = Status(0, 'reference', 'heard', '', (('stamp x', '5 1.5'),))
@@ -113,7 +113,7 @@ def test_diagnostic_array_memo_reuses_only_the_very_same_status():
 
 
 def test_diagnostic_array_decode_memo_notices_any_change():
-    from formation_ros.nodes.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
+    from formation_ros.wire.cdr import Status, decode_diagnostic_array, encode_diagnostic_array
     a = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))
     b = Status(0, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'insidE')))
     c = Status(1, 'follower1', 'll', '', (('leader1', 'reference'), ('case', 'inside')))

@@ -16,15 +16,15 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 
 from formation_ros.bag.recover import recover
-from formation_ros.bag.recorder import RecorderNode
+from formation_ros.nodes.recorder import RecorderNode
 from formation_ros.core.collision import robot_distance
 from formation_ros.core.scenario import load_scenario
 from formation_ros.core.switching import LLAssignment
 from formation_ros.graph import Graph
-from formation_ros.nodes import qos
+from formation_ros.wire import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import Heard, make_supervision, parse_event, set_stamp
+from formation_ros.wire.messages import Heard, make_supervision, parse_event, set_stamp
 from formation_ros.runner import run_scenario
 
 from conftest import config_path

@@ -158,8 +158,9 @@ def test_world_sends_each_follower_its_supervision_right_after_its_odometry():
 def test_safety_markers_are_built_only_while_someone_subscribes(monkeypatch):
     from visualization_msgs.msg import MarkerArray
 
-    from formation_ros.nodes import qos, supervisor
-    from formation_ros.nodes.topics import MARKERS_TOPIC
+    from formation_ros.nodes import supervisor
+    from formation_ros.wire import qos
+    from formation_ros.wire.topics import MARKERS_TOPIC
     built = []
     real = supervisor.safety_markers
     monkeypatch.setattr(supervisor, 'safety_markers', lambda *a: built.append(a) or real(*a))

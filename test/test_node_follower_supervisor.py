@@ -12,10 +12,10 @@ from formation_ros.core.follower import FollowerController
 from formation_ros.core.kinematics import wire_heading
 from formation_ros.core.scenario import load_scenario
 from formation_ros.core.switching import LLAssignment, SwitchingLogic
-from formation_ros.nodes import qos
+from formation_ros.wire import qos
 from formation_ros.nodes.follower import FollowerNode
 from formation_ros.nodes.supervisor import SupervisorNode
-from formation_ros.nodes.wire import (heard_from, make_mode, make_supervision, odom_fields,
+from formation_ros.wire.messages import (heard_from, make_mode, make_supervision, odom_fields,
                                       parse_event, parse_links, parse_mode, stamp_to_ns)
 
 from conftest import config_path

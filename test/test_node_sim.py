@@ -9,9 +9,9 @@ from nav_msgs.msg import Odometry
 
 from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.scenario import load_scenario
-from formation_ros.nodes import qos
+from formation_ros.wire import qos
 from formation_ros.nodes.sim import SimNode
-from formation_ros.nodes.wire import odometry_state, set_stamp, stamp_to_ns
+from formation_ros.wire.messages import odometry_state, set_stamp, stamp_to_ns
 
 from conftest import config_path
 from ros_helpers import RosTest, params_args

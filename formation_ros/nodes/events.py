@@ -1,6 +1,5 @@
 """Collect what the supervisor published on /supervisor/events (latched), as core Events."""
 
-import dataclasses
 import time
 
 import rclpy
@@ -9,9 +8,9 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from . import qos
-from .topics import ORIGIN_TOPIC
-from .wire import parse_event, stamp_to_ns
+from ..wire import qos
+from ..wire.topics import EVENTS_TOPIC, ORIGIN_TOPIC
+from ..wire.messages import parse_event, since_origin, stamp_to_ns
 
 
 class EventListener(Node):
@@ -19,21 +18,13 @@ class EventListener(Node):
         super().__init__('formation_events', **kwargs)
         self.events = []
         self.origin = None          # the run's step 0 stamp [ns] (the sim latches it)
-        self.sub = self.create_subscription(DiagnosticArray, '/supervisor/events',
+        self.sub = self.create_subscription(DiagnosticArray, EVENTS_TOPIC,
                                             lambda m: self.events.append(parse_event(m)),
                                             qos.EVENTS)
         self.create_subscription(ClockMsg, ORIGIN_TOPIC, self.on_origin, qos.LATCHED)
 
     def on_origin(self, msg):
         self.origin = stamp_to_ns(msg.clock)
-
-
-def since_origin(events, origin_ns):
-    """Events with their times since the run's origin (realtime runs stamp wall time; a
-    lockstep run's origin is 0)."""
-    if not origin_ns:
-        return list(events)
-    return [dataclasses.replace(e, t=e.t - origin_ns * 1e-9) for e in events]
 
 
 def collect_events(wait=5.0, settle=1.0, args=None):

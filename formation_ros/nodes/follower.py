@@ -19,10 +19,12 @@ from ..core.follower import (ControllerMonitor, FollowerCommand, FollowerControl
                              InputHold)
 from ..core.scenario import ScenarioError
 from ..core.timebase import ns_to_time
-from . import node_params, qos
+from . import node_params
+from ..wire import qos
+from ..wire.topics import odom_topic, supervision_topic
 from .common import run_node
 from .robot import RobotNode
-from .wire import (RejectCounter, heard_problem, make_event, odometry_problem,
+from ..wire.messages import (RejectCounter, heard_problem, make_event, odometry_problem,
                    odometry_state, parse_mode)
 
 OWN = node_params.FOLLOWER
@@ -63,7 +65,7 @@ class FollowerNode(RobotNode):
         return field is None
 
     def on_odom(self, msg):
-        if not self.valid(msg, f'/{self.robot}/odom'):
+        if not self.valid(msg, odom_topic(self.robot)):
             return
         ns = msg.ns
         self.latest_own = (ns, odometry_state(msg))
@@ -73,7 +75,7 @@ class FollowerNode(RobotNode):
 
     def on_supervision(self, data):
         """The step's mode and the states relayed with it (raw CDR DiagnosticArray)."""
-        topic = f'/{self.robot}/supervision'
+        topic = supervision_topic(self.robot)
         try:
             ns, asg, heard = parse_mode(data)
         except (ValueError, KeyError, IndexError) as exc:

@@ -10,8 +10,8 @@ from visualization_msgs.msg import Marker
 
 from ..core.accessible_area import accessible_area_polygon
 from ..core.ll_control import point_ahead
-from .cdr import MarkerData, encode_marker_array
-from .wire import WORLD_FRAME
+from ..wire.cdr import MarkerData, encode_marker_array
+from ..wire.messages import WORLD_FRAME
 
 COLORS = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16),
           (0.58, 0.4, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5)]

@@ -7,10 +7,12 @@ from ..core.kinematics import finite_command
 from ..core.limits import actuator_limits, apply_limits
 from ..core.reference import reference_command
 from ..core.scenario import ScenarioError
-from . import node_params, qos
+from . import node_params
+from ..wire import qos
+from ..wire.topics import odom_topic
 from .common import run_node
 from .robot import RobotNode
-from .wire import RejectCounter, odometry_problem
+from ..wire.messages import RejectCounter, odometry_problem
 
 OWN = node_params.REFERENCE
 
@@ -47,7 +49,7 @@ class ReferenceNode(RobotNode):
         now = self.get_clock().now().nanoseconds
         field = odometry_problem(msg, now, 1.0, 0.5)
         if field is not None:
-            self.rejects.reject(f'/{self.robot}/odom', field)
+            self.rejects.reject(odom_topic(self.robot), field)
             return
         self.last_odom = now
         if self.sc.mode == 'lockstep':

@@ -5,10 +5,12 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from ..core.scenario import ScenarioError
-from . import node_params, qos
+from . import node_params
+from ..wire import qos
+from ..wire.topics import odom_topic
 from .params import declare_own, declare_scenario
-from .cdr import TwistStampedWriter, decode
-from .wire import decoded
+from ..wire.cdr import TwistStampedWriter, decode
+from ..wire.messages import decoded
 
 ROBOT_OWN = node_params.ROBOT
 
@@ -36,7 +38,7 @@ class RobotNode(Node):
             Odometry, 'odom', self.on_odom_bytes, qos.STREAM_READER, raw=True)
 
     def on_odom_bytes(self, data):
-        msg = decoded(self.rejects, f'/{self.robot}/odom', decode, data)
+        msg = decoded(self.rejects, odom_topic(self.robot), decode, data)
         if msg is not None:
             self.on_odom(msg)
 

@@ -25,12 +25,13 @@ from ..core.limits import actuator_limits
 from ..core.robot_model import MODELS, heading_trig, model_step
 from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
-from . import node_params, qos
+from . import node_params
+from ..wire import qos
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
-from .cdr import OdometryWriter, decode_twist, decode_twist_stamped
-from .topics import ORIGIN_TOPIC
-from .wire import DECODE_ERRORS, RejectCounter, set_stamp
+from ..wire.cdr import OdometryWriter, decode_twist, decode_twist_stamped
+from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
+from ..wire.messages import DECODE_ERRORS, RejectCounter, set_stamp
 
 OWN = node_params.SIM
 PROGRESS_PERIOD = 1.0       # wall seconds between the lockstep sim's progress lines
@@ -79,18 +80,18 @@ class SimNode(Node):
         self.odom_pub = {}
         self.cmd_sub = {}
         for n in self.names:
-            self.odom_pub[n] = self.create_publisher(Odometry, f'/{n}/odom', qos.STREAM)
+            self.odom_pub[n] = self.create_publisher(Odometry, odom_topic(n), qos.STREAM)
             self.cmd_sub[n] = self.create_subscription(
-                TwistStamped if stamped else Twist, f'/{n}/cmd_vel',
+                TwistStamped if stamped else Twist, cmd_vel_topic(n),
                 lambda data, n=n: self.on_cmd(n, data), qos.STREAM_READER, raw=True)
         self.read_cmd = decode_twist_stamped if stamped else decode_twist
         self.odom_writer = {n: OdometryWriter(n) for n in self.names}
         self.in_process = []        # (ready, take, after) of readers in this process
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+        self.clock_pub = self.create_publisher(ClockMsg, CLOCK_TOPIC, qos.CLOCK)
         self.origin_pub = self.create_publisher(ClockMsg, ORIGIN_TOPIC, qos.LATCHED)
         self.recorder_ready = not self.cfg['wait_for_recorder']
         if not self.recorder_ready:
-            self.create_subscription(Bool, '/recorder/ready', self.on_recorder_ready,
+            self.create_subscription(Bool, READY_TOPIC, self.on_recorder_ready,
                                      qos.LATCHED)
         self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
                                        clock=wall_clock())
@@ -110,11 +111,11 @@ class SimNode(Node):
         except DECODE_ERRORS as exc:
             stamp, u, field = None, None, f'bytes ({type(exc).__name__}: {exc})'
         if u is None:                   # unreadable: nothing to match a step with
-            self.rejects.reject(f'/{name}/cmd_vel', field)
+            self.rejects.reject(cmd_vel_topic(name), field)
             return
         if field is not None:
             # rejected: counted, named, and the last good command holds (never integrated)
-            self.rejects.reject(f'/{name}/cmd_vel', f'twist.{field} (not finite)')
+            self.rejects.reject(cmd_vel_topic(name), f'twist.{field} (not finite)')
             u = self.applied[name]
         if self.lockstep:
             want = step_nanoseconds(self.k, self.dt)
@@ -244,7 +245,7 @@ class SimNode(Node):
     def another_graph(self):
         """What shows another graph on this ROS domain (None: nothing): a second publisher
         on a topic only the sim publishes, or two nodes of one name."""
-        for topic in ['/clock'] + [f'/{n}/odom' for n in self.names]:
+        for topic in [CLOCK_TOPIC] + [odom_topic(n) for n in self.names]:
             if self.count_publishers(topic) > 1:
                 return f'{self.count_publishers(topic)} publishers on {topic}'
         seen = set()

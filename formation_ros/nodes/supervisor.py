@@ -26,13 +26,15 @@ from ..core.collision import heard_robots, pair_distance_list, robot_distance, r
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
-from . import node_params, qos
+from . import node_params
+from ..wire import qos
 from .common import run_node, wall_clock
 from .markers import distances_message, safety_markers
-from .cdr import decode
+from ..wire.cdr import decode
 from .params import declare_own, declare_scenario
-from .topics import DISTANCES_TOPIC, MARKERS_TOPIC
-from .wire import (RejectCounter, decoded, heard_from, make_event, make_links, make_mode,
+from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_TOPIC,
+                           mode_topic, odom_topic, supervision_topic)
+from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, make_links, make_mode,
                    make_supervision, odometry_problem)
 
 
@@ -71,13 +73,13 @@ class SupervisorNode(Node):
         self.last = None            # (ns, [(publisher, msg), ...]) of the last step
         self.held = {}              # in-process odometry: follower -> its step's supervision
         self.links_up = None        # the last links published: up or not, pair by pair
-        self.supervision_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/supervision',
+        self.supervision_pub = {n: self.create_publisher(DiagnosticArray, supervision_topic(n),
                                                          qos.STREAM) for n in self.followers}
-        self.mode_pub = {n: self.create_publisher(DiagnosticArray, f'/{n}/mode', qos.LATCHED)
+        self.mode_pub = {n: self.create_publisher(DiagnosticArray, mode_topic(n), qos.LATCHED)
                          for n in self.names}
-        self.event_pub = self.create_publisher(DiagnosticArray, '/supervisor/events',
+        self.event_pub = self.create_publisher(DiagnosticArray, EVENTS_TOPIC,
                                                qos.EVENTS)
-        self.links_pub = self.create_publisher(DiagnosticArray, '/supervisor/links', qos.LATCHED)
+        self.links_pub = self.create_publisher(DiagnosticArray, LINKS_TOPIC, qos.LATCHED)
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.LATCHED)
         self.distance_pub = self.create_publisher(Float64MultiArray, DISTANCES_TOPIC, qos.STREAM)
         self.cfg = declare_own(self, OWN)
@@ -116,7 +118,7 @@ class SupervisorNode(Node):
         lockstep = self.sc.mode == 'lockstep'
         if not self.in_process_odometry:
             self.odom_subs = [self.create_subscription(
-                Odometry, f'/{n}/odom', lambda data, n=n: self.take_odometry(data, f'/{n}/odom'),
+                Odometry, odom_topic(n), lambda data, n=n: self.take_odometry(data, odom_topic(n)),
                 qos.STREAM_READER, raw=True) for n in self.names]
         if not lockstep:
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
@@ -130,7 +132,7 @@ class SupervisorNode(Node):
         if field is None:
             self.good[d.robot] = d
             return d
-        self.rejects.reject(f'/{d.robot}/odom', field)
+        self.rejects.reject(odom_topic(d.robot), field)
         return self.good.get(d.robot)
 
     def on_odom_realtime(self, data, topic='odometry'):

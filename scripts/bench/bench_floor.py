@@ -33,7 +33,7 @@ def _node(role, steps, followers):
     from rclpy.serialization import serialize_message
     from rclpy.task import Future
 
-    from formation_ros.nodes import qos
+    from formation_ros.wire import qos
     robots = _robots(followers)
     rclpy.init()
     node = rclpy.create_node(f'floor_{role}')

@@ -6,6 +6,7 @@ the same double).
 Topic names (relative to a robot's namespace unless absolute) are in README, 'Topics'.
 """
 
+import dataclasses
 import math
 import struct
 import typing
@@ -14,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.kinematics import quaternion_to_yaw
 from ..core.switching import Event, LLAssignment
-from ..core.timebase import NS_PER_S, ns_to_time, step_nanoseconds  # noqa: F401 (re-export)
+from ..core.timebase import NS_PER_S
 from ..core.validation import bad_pose_field, bad_stamp, bad_state_field, bad_twist_field
 from .cdr import OdomData, Status, decode_diagnostic_array, encode_diagnostic_array
 
@@ -298,3 +299,11 @@ class RejectCounter:
     @property
     def total(self):
         return sum(self.counts.values())
+
+
+def since_origin(events, origin_ns):
+    """Events with their times since the run's origin (realtime runs stamp wall time; a
+    lockstep run's origin is 0)."""
+    if not origin_ns:
+        return list(events)
+    return [dataclasses.replace(e, t=e.t - origin_ns * 1e-9) for e in events]
