@@ -511,3 +511,28 @@ def recover_elsewhere(bag, dest):
     counts = recover(dest)
     assert rosbags_counts(dest) == mcap_counts(dest)
     return counts
+
+
+def test_every_node_reports_its_health_on_diagnostics():
+    """/diagnostics at 1 Hz: a status per node; the sim goes WARN when a command is
+    rejected (a NaN twist) and names the count."""
+    statuses = {}
+    with Graph(OUTSIDE, [('dt', 0.01), ('duration', 30.0)], fresh_domain(),
+               executor='single') as g:
+        fake = g.start(rclpy.create_node('fake', context=g.ctx))
+        fake.create_subscription(
+            DiagnosticArray, '/diagnostics',
+            lambda m: statuses.update({s.name: s for s in m.status}), qos.LATCHED)
+        g.spin_until(lambda: len(statuses) >= 5 and g.sim.started, 20, 'a status per node')
+        assert {'formation_ros: sim', 'formation_ros: supervisor',
+                'formation_ros: reference/reference', 'formation_ros: follower1/follower',
+                'formation_ros: follower2/follower'} <= set(statuses)
+        assert all(s.level == b'\x00' for s in statuses.values()), \
+            {n: s.message for n, s in statuses.items()}
+        pub = fake.create_publisher(TwistStamped, '/follower1/cmd_vel', qos.STREAM)
+        g.spin_until(lambda: pub.get_subscription_count() > 0, 10, 'matched')
+        pub.publish(stamped(10**12, math.nan, 0.0))
+        g.spin_until(lambda: statuses['formation_ros: sim'].level == b'\x01', 5, 'sim WARN')
+        sim = statuses['formation_ros: sim']
+        assert 'rejected' in sim.message
+        assert {kv.key: kv.value for kv in sim.values}['rejected'] == '1'

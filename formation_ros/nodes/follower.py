@@ -21,6 +21,7 @@ from ..core.scenario import ScenarioError
 from ..core.timebase import ns_to_time
 from . import node_params
 from ..wire import qos
+from .health import OK, WARN, Health
 from ..wire.topics import odom_topic, supervision_topic
 from .common import run_node
 from .robot import RobotNode
@@ -43,6 +44,8 @@ class FollowerNode(RobotNode):
         self.hold = InputHold(sc.input_timeout, [rb.name for rb in sc.robots])
         self.ref = sc.reference.name
         self.rejects = RejectCounter(self)
+        self.last_status = 'ok'      # the last command's input status (health)
+        self.health = Health(self, self.check_health, lambda: {'rejected': self.rejects.total})
         self.own = {}               # lockstep: stamp -> own state
         self.supervision = {}       # lockstep: stamp -> assignment (None: VR)
         self.latest_own = None
@@ -114,6 +117,11 @@ class FollowerNode(RobotNode):
             if ev.kind in ('input_lost', 'singular', 'saturated', 'filtered', 'filter_stop'):
                 self.get_logger().warn(f'{ev.kind} {ev.other}'.strip(), throttle_duration_sec=1.0)
 
+    def check_health(self):
+        if self.last_status != 'ok':
+            return WARN, f'stopped: {self.last_status}', {'input': self.last_status}
+        return OK, 'commanding', {'input': 'ok'}
+
     def compute(self, ns, own_pose, asg):
         """The core's command from what reached this robot; published stamped ``ns``."""
         t = ns_to_time(ns)
@@ -126,6 +134,7 @@ class FollowerNode(RobotNode):
                 if st is not None:
                     leaders[n] = st
         out = self.ctrl.command(own_pose, reference, asg, leaders, self.hold, t)
+        self.last_status = out.status
         self.publish_events(ns, self.monitor.update(t, out))
         self.publish_cmd(ns, out.v, out.omega)
         return out

@@ -25,6 +25,7 @@ from ..wire import qos
 from ..wire.topics import READY_TOPIC, SCENARIO_TOPIC, graph_topics
 from . import node_params
 from .common import run_node, wall_clock
+from .health import ERROR, OK, Health
 from .params import declare_own, declare_scenario
 
 OWN = node_params.RECORDER
@@ -66,6 +67,9 @@ class RecorderNode(Node):
         self.ready = False
         self.reported = False
         self.create_timer(self.cfg['chunk_period'], self.on_flush, clock=wall_clock())
+        self.health = Health(self, lambda: (
+            (ERROR, f'recording stopped: {self.bag.error}', {}) if self.bag.error else
+            (OK, 'recording', {})), lambda: {'messages written': self.bag.count})
         self.get_logger().info(f'recording {len(self.subs)} topics into {out}')
 
     def on_flush(self):

@@ -9,6 +9,7 @@ from ..core.reference import reference_command
 from ..core.scenario import ScenarioError
 from . import node_params
 from ..wire import qos
+from .health import OK, Health
 from ..wire.topics import odom_topic
 from .common import run_node
 from .robot import RobotNode
@@ -29,6 +30,8 @@ class ReferenceNode(RobotNode):
         self.teleop = None
         self.last_odom = None
         self.rejects = RejectCounter(self)
+        self.health = Health(self, lambda: (OK, 'driving its path', {}),
+                             lambda: {'rejected': self.rejects.total})
         self.previous = (0.0, 0.0)
         if self.sc.mode == 'realtime':
             self.create_timer(1.0 / self.sc.rate, self.on_timer)

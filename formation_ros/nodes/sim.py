@@ -27,6 +27,7 @@ from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
 from . import node_params
 from ..wire import qos
+from .health import ERROR, OK, WARN, Health
 from .common import run_node, wall_clock
 from .params import declare_own, declare_scenario
 from ..wire.cdr import OdometryWriter, decode_twist, decode_twist_stamped
@@ -93,6 +94,9 @@ class SimNode(Node):
         if not self.recorder_ready:
             self.create_subscription(Bool, READY_TOPIC, self.on_recorder_ready,
                                      qos.LATCHED)
+        self.health = Health(self, self.check_health, lambda: {
+            'rejected': self.rejects.total, 'steps re-published': self.resent,
+            'missing commands': self.missing})
         self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
                                        clock=wall_clock())
         self.get_logger().info(
@@ -241,6 +245,17 @@ class SimNode(Node):
             if self.cmd_sub[n].get_publisher_count() < 1:
                 return False
         return True
+
+    def check_health(self):
+        """ERROR: robots given up on; WARN: a step waits past resend_period."""
+        state = {'step': self.k, 'of': self.steps}
+        if self.absent:
+            return ERROR, f'no commands from {", ".join(sorted(self.absent))}', state
+        if self.lockstep and self.started and not self.finished and self.step_wall and \
+                time.monotonic() - self.step_wall > self.cfg['resend_period']:
+            waiting = sorted(set(self.names) - set(self.pending) - self.absent)
+            return WARN, f'step {self.k} waits for {", ".join(waiting)}', state
+        return OK, 'running' if self.started else 'waiting for the graph', state
 
     def another_graph(self):
         """What shows another graph on this ROS domain (None: nothing): a second publisher

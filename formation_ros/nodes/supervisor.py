@@ -28,6 +28,7 @@ from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
 from . import node_params
 from ..wire import qos
+from .health import OK, Health
 from .common import run_node, wall_clock
 from .markers import distances_message, safety_markers
 from ..wire.cdr import decode
@@ -97,6 +98,9 @@ class SupervisorNode(Node):
         self.good = {}              # the last good odometry message of each robot
         self.rejects = RejectCounter(self)
         self.dropped_relays = 0
+        self.health = Health(self, lambda: (OK, f'supervising {len(self.names)} robots', {}),
+                             lambda: {'rejected': self.rejects.total,
+                                      'relays dropped': self.dropped_relays})
         self.next_markers = 0
         self.odom_subs = []
         # subscribe to odometry only once every follower listens: the sim, which waits for

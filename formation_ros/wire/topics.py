@@ -12,6 +12,7 @@ CLOCK = 'rosgraph_msgs/msg/Clock'
 MARKERS = 'visualization_msgs/msg/MarkerArray'
 
 CLOCK_TOPIC = '/clock'
+DIAGNOSTICS_TOPIC = '/diagnostics'       # every node's health, 1 Hz (nodes/health.py)
 EVENTS_TOPIC = '/supervisor/events'
 LINKS_TOPIC = '/supervisor/links'
 MARKERS_TOPIC = '/supervisor/markers'
@@ -48,7 +49,7 @@ def graph_topics(scenario, cmd_vel_stamped=True):
     """[(topic, type name, QoSProfile)] of every topic the graph of ``scenario`` publishes."""
     ref = scenario.reference.name
     out = [(CLOCK_TOPIC, CLOCK, qos.CLOCK), (ORIGIN_TOPIC, CLOCK, qos.LATCHED),
-           (EVENTS_TOPIC, DIAGNOSTICS, qos.EVENTS),
+           (EVENTS_TOPIC, DIAGNOSTICS, qos.EVENTS), (DIAGNOSTICS_TOPIC, DIAGNOSTICS, qos.LATCHED),
            (LINKS_TOPIC, DIAGNOSTICS, qos.LATCHED), (MARKERS_TOPIC, MARKERS, qos.LATCHED),
            (DISTANCES_TOPIC, FLOAT_ARRAY, qos.STREAM)]
     for rb in scenario.robots:

@@ -1,0 +1,52 @@
+"""Each node's health on /diagnostics at 1 Hz (diagnostic_msgs/DiagnosticArray, as
+rqt_robot_monitor and Foxglove's diagnostics panel read it): one DiagnosticStatus named
+'formation_ros: <node>', OK / WARN / ERROR by the thresholds below, with the numbers behind
+it as key-values. The counters are the node's own (its rejects, its stale inputs, the sim's
+waits and re-published steps); a report says what changed over its last period."""
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from ..wire import qos
+from ..wire.topics import DIAGNOSTICS_TOPIC
+from .common import wall_clock
+
+PERIOD = 1.0                # wall seconds between reports
+REJECTS_ERROR = 10          # rejected messages in a period from which the node is in ERROR
+OK, WARN, ERROR = 0, 1, 2     # DiagnosticStatus.OK, WARN, ERROR (a byte each)
+
+
+class Health:
+    """A node's health reporter: ``check()`` returns (level, message, {key: value}) of the
+    node's state now; ``counters()`` the node's cumulative counts, whose increase over the
+    period the report also gives (and judges: rejects)."""
+
+    def __init__(self, node, check, counters=lambda: {}):
+        self.node = node
+        self.name = f'formation_ros: {node.get_fully_qualified_name().lstrip("/")}'
+        self.check = check
+        self.counters = counters
+        self.last = dict(counters())
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos.LATCHED)
+        self.timer = node.create_timer(PERIOD, self.report, clock=wall_clock())
+
+    def status(self):
+        level, message, values = self.check()
+        now = dict(self.counters())
+        delta = {k: now[k] - self.last.get(k, 0) for k in now}
+        self.last = now
+        rejected = delta.get('rejected', 0)
+        if rejected >= REJECTS_ERROR:
+            level, message = max(level, ERROR), f'{rejected} messages rejected in {PERIOD:g} s'
+        elif rejected > 0 and level == OK:
+            level, message = WARN, f'{rejected} messages rejected in {PERIOD:g} s'
+        kv = {**values, **{k: now[k] for k in now}, **{f'{k} (last {PERIOD:g} s)': v
+                                                      for k, v in delta.items()}}
+        return DiagnosticStatus(level=bytes([level]), name=self.name, message=message,
+                                hardware_id=self.node.get_name(),
+                                values=[KeyValue(key=k, value=str(v)) for k, v in kv.items()])
+
+    def report(self):
+        msg = DiagnosticArray()
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.status = [self.status()]
+        self.pub.publish(msg)
