@@ -31,6 +31,7 @@ setup(
             'reference = formation_ros.nodes.reference:main',
             'follower = formation_ros.nodes.follower:main',
             'recorder = formation_ros.nodes.recorder:main',
+            'live = formation_ros.nodes.live:main',
         ],
     },
 )

@@ -2,11 +2,12 @@
 # Run a scenario through the ROS 2 node graph, one process per robot plus the world (the sim
 # and the supervisor in one process), and print the collision table the supervisor published.
 # Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
-#                             [--out DIR] [--no-record] [--layout robots|nodes]
+#                             [--out DIR] [--no-record] [--layout robots|nodes] [--live]
 #                             [-p name:=value ...]
 # Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record. DIR must not hold a
 # run already (default: runs/<scenario>-<date>-<time>).
 # --layout nodes: the sim and the supervisor in processes of their own too (one per node).
+# --live: serve every topic to the Foxglove app (ws://localhost:8765; -p live_port:=N).
 # SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
@@ -20,7 +21,7 @@ export RMW_FASTRTPS_PUBLICATION_MODE="${RMW_FASTRTPS_PUBLICATION_MODE:-SYNCHRONO
 
 scenario=paper_outside
 if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi
-dt=0.002; duration=""; mode=lockstep; out=""; record=1; layout=robots; extra=()
+dt=0.002; duration=""; mode=lockstep; out=""; record=1; layout=robots; live=0; extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --dt) dt="$2"; shift 2 ;;
@@ -28,6 +29,7 @@ while [ $# -gt 0 ]; do
     --mode) mode="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --no-record) record=0; shift ;;
+    --live) live=1; shift ;;
     --layout) layout="$2"; shift 2 ;;
     -p) extra+=(-p "$2"); shift 2 ;;
     *) echo "run_graph: unknown option $1" >&2; exit 2 ;;
@@ -110,6 +112,10 @@ if [ "$record" -eq 1 ]; then
   simargs=(-p wait_for_recorder:=true)
 fi
 [ "$layout" = nodes ] && launch supervisor supervisor "${params[@]}" "${simtime[@]}"
+if [ "$live" -eq 1 ]; then
+  launch live live "${params[@]}"
+  echo "formation_ros: live view for the Foxglove app: ws://localhost:$(sed -n 's/.*live_port:=\([0-9]*\).*/\1/p' <<<"${extra[*]:-}" | head -n 1 | grep . || echo 8765)"
+fi
 for r in "${robots[@]}"; do
   if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
   launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"

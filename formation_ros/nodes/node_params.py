@@ -55,4 +55,12 @@ RECORDER = {
     'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
 }
 
-ALL = {k for spec in (ROBOT, SIM, SUPERVISOR, FOLLOWER, REFERENCE, RECORDER) for k in spec}
+LIVE = {
+    'live_host': ('127.0.0.1', 'the Foxglove WebSocket server binds here (0.0.0.0: every '
+                  'interface, for the app on another machine)'),
+    'live_port': (8765, 'its port (0: any free one)'),
+    'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
+}
+
+ALL = {k for spec in (ROBOT, SIM, SUPERVISOR, FOLLOWER, REFERENCE, RECORDER, LIVE)
+       for k in spec}
