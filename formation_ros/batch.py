@@ -259,7 +259,8 @@ def write_batch(rows, summary, out):
     plt.close(fig)
 
 
-def format_summary(s):
+def format_batch_summary(s):
+    """The lines `formation batch` prints of a batch's summary."""
     return '\n'.join([
         f"{s['scenario']}: {s['samples']} samples (seed {s['seed']}, "
         f"spread +-{s['spread_xy']:g} m,"

@@ -9,7 +9,7 @@ import time
 
 from .core.scenario import ScenarioError, load_scenario, parse_override
 from .paths import resolve_config
-from .report.table import format_collision_table, format_summary
+from .report.table import format_collision_table, format_run_summary
 from .runner import run_scenario
 
 
@@ -36,7 +36,7 @@ def cmd_run(args):
         result['events'], f'Collision information ({sc.name}; offline runner, dt = {sc.dt:g} s, '
         f'{sc.duration:g} s, lambda = diag({gain}))'))
     print()
-    print(format_summary(result))
+    print(format_run_summary(result))
     cut = result['metrics'].get('cut_short')
     if cut is not None:
         print(f'run cut short at t = {cut:g} s of {sc.duration:g} s (Ctrl-C): the table and '
@@ -151,7 +151,7 @@ def cmd_study(args):
 
 
 def cmd_batch(args):
-    from .batch import format_summary, run_batch, write_batch
+    from .batch import format_batch_summary, run_batch, write_batch
     path = resolve_config(args.config)
     t0 = time.perf_counter()
     if args.samples < 1:
@@ -164,7 +164,7 @@ def cmd_batch(args):
     summary['wall_seconds'] = time.perf_counter() - t0
     out = args.out or os.path.join('runs', f"batch-{summary['scenario']}-{args.seed}")
     write_batch(rows, summary, out)
-    print(format_summary(summary))
+    print(format_batch_summary(summary))
     where = (f"the cluster at {summary['scheduler']}" if summary['scheduler'] != 'local'
              else 'a local cluster')
     print(f"{len(rows)} runs in {summary['wall_seconds']:.1f} s on {summary['workers']} worker "

@@ -12,7 +12,7 @@ import json
 import os
 import time
 
-from .batch import format_summary, run_batch, write_batch
+from .batch import format_batch_summary, run_batch, write_batch
 from .core.scenario import ScenarioError, read_yaml_file
 from .paths import resolve_config
 
@@ -78,7 +78,7 @@ def run_study(path, out, jobs=None, scheduler=None, only=None):
                     # wall time of a step of one run, on every worker thread together
                     us_per_step=1e6 * wall * summary['workers'] / steps)
                 write_batch(rows, summary, folder)
-                print(f'[{condition}, {strategy}] ' + format_summary(summary), flush=True)
+                print(f'[{condition}, {strategy}] ' + format_batch_summary(summary), flush=True)
                 results.append(study_result(summary, folder, rows))
         study_figure([r for r in results if r['summary']['scenario'] == scenario], out)
     with open(os.path.join(out, 'study.json'), 'w', encoding='utf-8') as f:

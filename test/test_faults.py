@@ -66,7 +66,7 @@ def test_sim_rejects_a_nan_twist_and_holds_the_last_good_command(capfd):
         assert sim.rejected == 2
     err = capfd.readouterr().err
     assert '/follower1/cmd_vel: message rejected, twist.linear.x (not finite)' in err
-    assert 'twist.angular.z' in err or sim.rejected == 2   # throttled: at least the first
+    assert sim.rejects.counts == {'/follower1/cmd_vel': 2}   # the warnings are throttled
 
 
 @pytest.fixture
@@ -292,15 +292,18 @@ def test_supervisor_killed_nobody_stays_in_ll_and_it_resumes():
         # past the phase's T_r nobody moved: stopped is the safe behaviour without supervision
         assert sim.pose['follower1'] == before['follower1']
         assert sim.pose['follower2'] == before['follower2']
+        modes = []              # what follower2 is told after the restart
+        watch = g.start(rclpy.create_node('watch', context=g.ctx))
+        watch.create_subscription(DiagnosticArray, '/follower2/mode',
+                                  lambda m: modes.append(m.status[0].message), qos.LATCHED)
         new = g.start(SupervisorNode(context=g.ctx, parameter_overrides=[
             rclpy.parameter.Parameter('use_sim_time', value=True)]))
         g.spin_until(lambda: not sim.absent, 20, 'followers commanded again')
         k_back = sim.k
         g.spin_until(lambda: sim.k >= k_back + 500, 60, '1 s supervised again')
         assert new.last is not None and not sim.absent
-        # the restarted supervisor starts from VR; any l-l phase it runs is its own
-        assert all(m is None or m.t_start >= ns_time(sim, k_stop)
-                   for m in new.logic.modes.values())
+        # follower2 was in l-l when the supervisor died: the restarted one starts it in VR
+        assert modes and modes[0] == 'vr', modes
         p = sim.pose
         assert min(robot_distance(p[a], p[b]) for a in p for b in p if a < b) > 2 * 2.25
 

@@ -1,6 +1,7 @@
 """The whole node graph: in one process it equals the offline runner; as separate processes
 started by the shell script it runs and ends cleanly."""
 
+import math
 import os
 import re
 import subprocess
@@ -211,21 +212,50 @@ def test_lockstep_recovers_lost_messages_by_republishing_the_step():
 
 def test_graph_reads_best_effort_and_reliable_streams_alike():
     """A robot base may publish odometry best effort (sensor data QoS) or reliable, a teleop
-    or a test either way: the graph's readers match both."""
+    or a test either way: the graph's readers match both, and read both (a NaN message from
+    each publisher is rejected, so counted, by the follower, the supervisor and the sim)."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from geometry_msgs.msg import TwistStamped
     from nav_msgs.msg import Odometry
+    from formation_ros.nodes.follower import FollowerNode
+    from formation_ros.nodes.sim import SimNode
+    from formation_ros.nodes.supervisor import SupervisorNode
+    from ros_helpers import RosTest, make_odometry, params_args
 
+    rels = (ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE)
     path = config_path('paper_outside')
-    with Graph(path, [('dt', 0.01), ('duration', 1.0)], fresh_domain()) as g:
-        other = g.start(rclpy.create_node('base', context=g.ctx))
-        pubs = [other.create_publisher(kind, topic, QoSProfile(depth=10, reliability=rel))
-                for rel in (ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE)
-                for kind, topic in ((Odometry, '/follower1/odom'),
-                                    (TwistStamped, '/follower1/cmd_vel'))]
-        # each odom: the follower and the supervisor; each cmd_vel: the sim
-        g.spin_until(lambda: [p.get_subscription_count() for p in pubs] == [2, 1, 2, 1], 20,
-                     'every publisher matched')
+    rt = RosTest(params_args(path, max_stamp_age=1e6))
+    try:
+        sup = rt.add(SupervisorNode(context=rt.ctx))
+        fol = {n: rt.add(FollowerNode(context=rt.ctx, namespace=n))
+               for n in ('follower1', 'follower2')}
+        base = rt.add(rclpy.create_node('base', context=rt.ctx))
+        pubs = [base.create_publisher(Odometry, '/follower1/odom',
+                                      QoSProfile(depth=10, reliability=rel)) for rel in rels]
+        assert rt.spin_until(lambda: sup.ready and all(
+            p.get_subscription_count() == 2 for p in pubs), 20)  # the follower, the supervisor
+        for p in pubs:
+            bad = make_odometry('follower1', 10**9, (0.0, 0.0, 0.0), 1.0, 0.0)
+            bad.pose.pose.position.x = math.nan
+            p.publish(bad)
+        assert rt.spin_until(lambda: fol['follower1'].rejects.counts.get(
+            '/follower1/odom') == 2 and sup.rejects.counts.get('/follower1/odom') == 2, 10)
+    finally:
+        rt.close()
+    rt = RosTest(params_args(path))
+    try:
+        sim = rt.add(SimNode(context=rt.ctx))
+        base = rt.add(rclpy.create_node('base', context=rt.ctx))
+        pubs = [base.create_publisher(TwistStamped, '/follower1/cmd_vel',
+                                      QoSProfile(depth=10, reliability=rel)) for rel in rels]
+        assert rt.spin_until(lambda: all(p.get_subscription_count() == 1 for p in pubs), 20)
+        for p in pubs:
+            msg = TwistStamped()
+            msg.twist.linear.x = math.nan
+            p.publish(msg)
+        assert rt.spin_until(lambda: sim.rejects.counts.get('/follower1/cmd_vel') == 2, 10)
+    finally:
+        rt.close()
 
 
 @pytest.mark.parametrize('over', [

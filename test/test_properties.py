@@ -3,6 +3,7 @@ documented ranges."""
 
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -11,7 +12,8 @@ from formation_ros.core.ll_control import ll_control, ll_distances
 from formation_ros.core.scenario import load_scenario
 from formation_ros.core.switching import SWITCH_TO_LL, SwitchingLogic
 from formation_ros.core.terminal_attractor import attractor_gain, attractor_rate
-from formation_ros.core.virtual_robot import vr_tracking_control
+from formation_ros.core.virtual_robot import (formation_error, virtual_robot_rates,
+                                               vr_tracking_control)
 
 from conftest import config_path
 
@@ -27,9 +29,18 @@ SC = load_scenario(config_path('four_followers'))
 
 @settings(max_examples=300, deadline=None)
 @given(pose, pose, st.floats(0.1, 10.0), clearance, gain, gain)
-def test_vr_command_is_finite(me, ref, v_r, rl, g1, g2):
-    v, w = vr_tracking_control(me, ref, v_r, rl[0], rl[1], (g1, g2))
+def test_vr_command_gives_the_error_dynamics_of_eq10(me, ref, v_r, rl, g1, g2):
+    """Eq. (9) in eq. (7): the VR moves so that z_e_dot = -lambda z_e (eq. 10), from any
+    state (B_v is invertible for l != 0)."""
+    r, l = rl
+    v, w = vr_tracking_control(me, ref, v_r, r, l, (g1, g2))
     assert math.isfinite(v) and math.isfinite(w)
+    xv_dot, yv_dot, _ = virtual_robot_rates(me, (v, w), r, l)
+    ex, ey = formation_error(me, ref, r, l)
+    got = (xv_dot - v_r * math.cos(ref[2]), yv_dot - v_r * math.sin(ref[2]))
+    scale = 1.0 + abs(v) + abs(w) * (abs(r) + abs(l))
+    assert got[0] == pytest.approx(-g1 * ex, abs=1e-9 * scale)
+    assert got[1] == pytest.approx(-g2 * ey, abs=1e-9 * scale)
 
 
 @settings(max_examples=300, deadline=None)

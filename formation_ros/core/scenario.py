@@ -12,6 +12,7 @@ import re
 
 import yaml
 
+from .collision import in_contact, robot_distance, robot_pairs
 from .follower import FILTERS
 from .reference import PATHS
 from .robot_model import MODELS
@@ -525,12 +526,11 @@ def scenario_from_parameters(flat):
         if not rho > 2.0 * (D + d):                         # eq. (15), Corollary 1
             raise ScenarioError(f'{rb.name}.pose: starts {rho:.4g} from the reference; eq. (15) '
                                 f'needs rho_ri(0) > 2 (D + d) = {2 * (D + d):g}')
-    for i, a in enumerate(robots):
-        for b in robots[i + 1:]:
-            rho = math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1])
-            if rho <= 2.0 * D:
-                raise ScenarioError(f'{b.name}.pose: starts {rho:.4g} from {a.name}, in '
-                                    f'physical contact (rho <= 2 D = {2 * D:g})')
+    for a, b in robot_pairs(robots):
+        if in_contact(a.pose, b.pose, D):
+            rho = robot_distance(a.pose, b.pose)
+            raise ScenarioError(f'{b.name}.pose: starts {rho:.4g} from {a.name}, in '
+                                f'physical contact (rho <= 2 D = {2 * D:g})')
 
     l_desired = tuple(val['l_desired'])
     if val['target_design'] == 'fixed':
@@ -545,22 +545,21 @@ def scenario_from_parameters(flat):
         leads = sorted(robots, key=lambda rb: rb.priority)[:-1]
         spot = {rb.name: (rb.clearance[0], -rb.clearance[1]) if rb.clearance else (0.0, 0.0)
                 for rb in leads}
-        for i, a in enumerate(leads):
-            for b in leads[i + 1:]:
-                rho = math.dist(spot[a.name], spot[b.name])
-                # Theorem 1 at P_x: its robot's centre is within l^d + D of either leader
-                reach = min(math.hypot(*spot[a.name]) + l_desired[0],
-                            math.hypot(*spot[b.name]) + l_desired[1]) + D
-                if not reach < R_bar:
-                    raise ScenarioError(
-                        f'l_desired: ({l_desired[0]}, {l_desired[1]}) puts P_x of leaders '
-                        f'{a.name}, {b.name} up to {reach:.4g} from the reference, not inside '
-                        f'R_bar = {R_bar} (Theorem 1: min(|slot| + l^d) + D must be < R_bar)')
-                if not rho < sum(l_desired):
-                    raise ScenarioError(
-                        f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '
-                        f'leaders {a.name}, {b.name}: rho_12 = {rho:.4g} in formation must '
-                        f'be < l_13^d + l_23^d = {sum(l_desired):g}')
+        for a, b in robot_pairs(leads):
+            rho = math.dist(spot[a.name], spot[b.name])
+            # Theorem 1 at P_x: its robot's centre is within l^d + D of either leader
+            reach = min(math.hypot(*spot[a.name]) + l_desired[0],
+                        math.hypot(*spot[b.name]) + l_desired[1]) + D
+            if not reach < R_bar:
+                raise ScenarioError(
+                    f'l_desired: ({l_desired[0]}, {l_desired[1]}) puts P_x of leaders '
+                    f'{a.name}, {b.name} up to {reach:.4g} from the reference, not inside '
+                    f'R_bar = {R_bar} (Theorem 1: min(|slot| + l^d) + D must be < R_bar)')
+            if not rho < sum(l_desired):
+                raise ScenarioError(
+                    f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '
+                    f'leaders {a.name}, {b.name}: rho_12 = {rho:.4g} in formation must '
+                    f'be < l_13^d + l_23^d = {sum(l_desired):g}')
 
     used = {k: (tuple(v) if isinstance(v, list) else v) for k, v in val.items()}
     return Scenario(

@@ -66,10 +66,8 @@ def vr_tracking_control(pose, reference_pose, v_r, r, l, gain):
     Under (9) the error obeys z_e_dot = -lambda z_e, so z_e(t) = exp(-lambda t) z_e(0) (eq. 10).
     Returns (v, omega). ``l`` must be non-zero (see ``check_clearance``).
     """
-    x, y, theta = pose
-    c, s = math.cos(theta), math.sin(theta)
-    ex = x - r * s + l * c - reference_pose[0]
-    ey = y + r * c + l * s - reference_pose[1]
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    ex, ey = formation_error(pose, reference_pose, r, l)
     th_r = reference_pose[2]
     wx = v_r * math.cos(th_r) - gain[0] * ex
     wy = v_r * math.sin(th_r) - gain[1] * ey

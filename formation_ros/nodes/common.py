@@ -18,9 +18,9 @@ def wall_clock():
 
 
 def make_executor(context=None, default='single'):
-    """The executor to spin: FORMATION_EXECUTOR=events|single, else ``default``. rclpy's
-    EventsExecutor costs about a third of the SingleThreadedExecutor's CPU here; both are
-    driven with a timeout only (the EventsExecutor hangs otherwise)."""
+    """The executor to spin: FORMATION_EXECUTOR=events|single, else ``default``; both are
+    driven with a timeout only (the EventsExecutor hangs otherwise). Their costs:
+    docs/performance.md."""
     kind = os.environ.get('FORMATION_EXECUTOR', default)
     kw = {} if context is None else {'context': context}
     if kind == 'events':
@@ -45,8 +45,7 @@ def run_node(factory, args=None, name='node'):
     try:
         made = factory()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        # the EventsExecutor (2-3x the steps/s of the SingleThreadedExecutor here,
-        # scripts/bench); FORMATION_EXECUTOR=single to compare
+        # the EventsExecutor, the cheaper here (docs/performance.md); FORMATION_EXECUTOR=single
         executor = make_executor(default='events')
         for node in nodes:
             executor.add_node(node)
@@ -54,8 +53,7 @@ def run_node(factory, args=None, name='node'):
         # (its full collections would walk it all, a pause of milliseconds in a step)
         gc.freeze()
         # spin in slices of 0.1 s on a future that never completes: the executor handles
-        # every event of a slice without coming back to Python (x1.15-1.2 steps/s over a
-        # spin_once per event in scripts/bench/bench_floor.py); a finished node ends the
+        # every event of a slice without coming back to Python; a finished node ends the
         # process within a slice
         never = Future()
         while rclpy.ok() and not all(getattr(n, 'finished', False) for n in nodes):
@@ -74,7 +72,7 @@ def run_node(factory, args=None, name='node'):
     finally:
         for node in reversed(nodes):
             try:
-                node.on_shutdown()
+                getattr(node, 'on_shutdown', lambda: None)()
             except Exception as exc:     # shutting down: report, never mask the exit
                 print(f'{name}: on shutdown: {exc}', file=sys.stderr)
             node.destroy_node()

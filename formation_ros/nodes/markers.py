@@ -1,7 +1,7 @@
 """The safety geometry as visualization_msgs/MarkerArray (frame 'world'): each robot's
 circles D and D + d, the communication disk R_bar about the reference, and for every robot
 in l-l its singular line, P_x and the accessible area. Written as raw CDR (cdr.MarkerData):
-rclpy took 4.3 ms to build and serialize the paper scenario's message."""
+rclpy builds such a message slowly (docs/performance.md)."""
 
 import math
 

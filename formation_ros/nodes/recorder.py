@@ -38,8 +38,6 @@ def import_type(name):
 
 
 class RecorderNode(Node):
-    OWN_PARAMETERS = OWN
-
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         self.sc = declare_scenario(self)

@@ -20,9 +20,8 @@ class RobotNode(Node):
 
     def __init__(self, node_name, own, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.OWN_PARAMETERS = {**ROBOT_OWN, **own}
         self.sc = declare_scenario(self)
-        self.cfg = declare_own(self, self.OWN_PARAMETERS)
+        self.cfg = declare_own(self, {**ROBOT_OWN, **own})
         name = self.cfg['robot'] or self.get_namespace().strip('/')
         names = [rb.name for rb in self.sc.robots]
         if name not in names:

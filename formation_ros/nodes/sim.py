@@ -41,8 +41,6 @@ EXIT_ANOTHER_GRAPH = 3
 
 
 class SimNode(Node):
-    OWN_PARAMETERS = OWN
-
     def __init__(self, **kwargs):
         super().__init__('sim', **kwargs)
         self.sc = declare_scenario(self)
@@ -342,9 +340,6 @@ class SimNode(Node):
             else:
                 commands[n] = last[1]
         self.step_with(commands)
-
-    def on_shutdown(self):
-        pass
 
 
 def main(args=None):

@@ -47,8 +47,6 @@ INBOX_TICKS = 8
 
 
 class SupervisorNode(Node):
-    OWN_PARAMETERS = OWN
-
     def __init__(self, in_process_odometry=False, **kwargs):
         """``in_process_odometry``: the sim of this process hands over every odometry
         message (take_odometry) instead of a subscription (the world process), and a
@@ -210,7 +208,7 @@ class SupervisorNode(Node):
             if self.logic.modes[n] is not before[n]:
                 self.mode_pub[n].publish(make_mode(ns, n, self.logic.modes[n]))
         # every pair's distance in a list, the links up in a tuple; a dict of the pairs only
-        # when it is published (at 24 followers 77 us a step instead of 239)
+        # when it is published (the cost per step: docs/performance.md)
         rho = pair_distance_list(poses, self.pairs)
         up = tuple(r <= sc.R_bar for r in rho)
         if up != self.links_up:
@@ -242,7 +240,7 @@ class SupervisorNode(Node):
         period = self.cfg['marker_period']
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
-            # built only while someone listens (a recorder, RViz, Foxglove): 4.3 ms a message
+            # built only while someone listens (a recorder, RViz, Foxglove): they are costly
             # for the paper's scenario, on the step's critical path (docs/performance.md)
             if self.marker_pub.get_subscription_count() > 0:
                 self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
@@ -273,9 +271,6 @@ class SupervisorNode(Node):
                 hist.popleft()
             out[n] = hist[0][1] if hist[0][0] <= ns - delay else None
         return out
-
-    def on_shutdown(self):
-        pass
 
 
 def main(args=None):

@@ -2,7 +2,9 @@
 
 import numpy as np
 
-from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, final_formation_errors,
+from ..core.collision import robot_pairs
+
+from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, FORMATION_TOLERANCE, final_formation_errors,
                             formation_tolerance, metrics_update, new_accumulators,
                             settle_update, summarize)
 
@@ -82,15 +84,15 @@ def run_complete(params, metrics, t):
             f'{end:g} s')
 
 
-def verdict(params, metrics, trajectory, ll_tolerance=1e-3, formation_tolerance=0.05):
+def verdict(params, metrics, trajectory, ll_tolerance=1e-3,
+            formation_tolerance=FORMATION_TOLERANCE):
     """[(check, 'PASS'|'FAIL'|'INFO', the numbers behind it)]."""
     D, d, R_bar = params['D'], params['d'], params['R_bar']
     md = metrics['min_distance']
     t, names, poses = as_arrays(trajectory)
     inside = np.zeros(len(t), dtype=bool)
-    for i in range(len(names)):
-        for j in range(i + 1, len(names)):
-            inside |= np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T) < 2 * (D + d)
+    for i, j in robot_pairs(range(len(names))):     # in collision by eq. (5): f_ij <= 0
+        inside |= np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T) <= 2 * (D + d)
     far = max(metrics['max_distance_from_reference'].items(), key=lambda kv: kv[1])
     ll = metrics['ll_target_error_max']
     worst_form = max(metrics['final_formation_error'].items(), key=lambda kv: kv[1])

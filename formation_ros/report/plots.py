@@ -7,6 +7,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..core.collision import robot_pairs  # noqa: E402
 from .metrics import as_arrays, relative_rl  # noqa: E402
 
 
@@ -85,10 +86,9 @@ def pair_distances(path, params, trajectory, title):
     t, names, poses = as_arrays(trajectory)
     D, d = params['D'], params['d']
     fig, ax = plt.subplots(figsize=(8, 4))
-    for i, a in enumerate(names):
-        for j in range(i + 1, len(names)):
-            ax.plot(t, np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T), lw=1,
-                    label=f'{a}-{names[j]}')
+    for i, j in robot_pairs(range(len(names))):
+        ax.plot(t, np.hypot(*(poses[i, :, :2] - poses[j, :, :2]).T), lw=1,
+                label=f'{names[i]}-{names[j]}')
     ax.axhline(2 * D, color='r', lw=1.2, label='2D (contact)')
     ax.axhline(2 * (D + d), color='orange', ls='--', lw=1.2, label='2(D+d) (detection)')
     ax.set_xlabel('t [s]')

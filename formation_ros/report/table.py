@@ -29,7 +29,7 @@ def format_collision_table(events, title='Collision information'):
     return '\n'.join(lines)
 
 
-def format_summary(result):
+def format_run_summary(result):
     """A few lines with the verdicts and the numbers behind them."""
     m = result['metrics']
     p = result['parameters']

@@ -3,16 +3,17 @@ geometry_msgs/TwistStamped, diagnostic_msgs/DiagnosticArray and (written only)
 visualization_msgs/MarkerArray.
 
 A node of the graph takes and gives about ten Odometry messages per step; rclpy builds ~15
-nested Python objects for each one it takes (scripts/bench: a raw round trip is 2.5x faster).
-So the sim publishes, the supervisor relays (the very bytes) and the nodes read odometry as
-raw CDR. Writing patches the values into a template serialized by rclpy itself for that
-robot's frame names; reading follows the CDR layout (little endian, alignment relative to
-the payload after the 4-byte encapsulation header) and is tested against rclpy's own
-serialization both ways (test_cdr.py; padding bytes are unspecified in CDR, so the
-tests compare messages, not bytes). Commands (TwistStamped) travel the same way, and so
-does the supervision each follower gets every step (DiagnosticArray: building and taking it
-as objects cost more than everything else the supervisor did in a step), and the safety
-markers (rclpy took 4.3 ms for the paper scenario's MarkerArray, converting Point by Point).
+nested Python objects for each one it takes (the cost: docs/performance.md). So the sim
+publishes and the nodes read odometry as raw CDR, and the supervisor relays each robot's
+state inside the supervision it writes. Writing patches the values into a template
+serialized by rclpy itself for that robot's frame names; reading follows the CDR layout
+(little endian, alignment relative to the payload after the 4-byte encapsulation header) and
+is tested against rclpy's own serialization both ways (test_cdr.py; padding bytes are
+unspecified in CDR, so the tests compare messages, not bytes). Commands (TwistStamped)
+travel the same way, and so does the supervision each follower gets every step
+(DiagnosticArray: building and taking it as objects cost more than everything else the
+supervisor did in a step), and the safety markers (rclpy converts a MarkerArray Point by
+Point).
 """
 
 import struct

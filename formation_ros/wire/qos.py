@@ -12,8 +12,8 @@ STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 # How the graph's nodes read the streams (odometry, commands, supervision). A best-effort reader
 # matches a reliable or a best-effort writer (any robot base's odom, any teleop), and Fast DDS
-# runs no reliable protocol (heartbeats, acknowledgements) towards it: x1.2-1.4 the messaging
-# floor's steps/s here (docs/performance.md). A message lost on the way is rare over shared
+# runs no reliable protocol (heartbeats, acknowledgements) towards it (faster:
+# docs/performance.md). A message lost on the way is rare over shared
 # memory, and lockstep recovers it as it recovers any missing command: the sim re-publishes
 # the step after resend_period, the supervisor resends its supervision, a robot its command.
 STREAM_READER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
