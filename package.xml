@@ -20,8 +20,16 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- from PyPI, no rosdep keys (pip install -r requirements.txt, or setup.py's
+       install_requires): mcap, rosbags; optional numba, dask[distributed], foxglove-sdk
+       (setup.py's extras engine, live) -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- from PyPI: mcap-ros2-support, quadprog, websockets, ruff -->
 
   <export>
     <build_type>ament_python</build_type>

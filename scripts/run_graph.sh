@@ -77,12 +77,13 @@ params=(--ros-args --params-file "$config" -p "dt:=$dt" -p "mode:=$mode" "${extr
 simtime=(-p use_sim_time:=true)
 [ "$mode" = realtime ] && simtime=(-p use_sim_time:=false)
 
-launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the installed exe
+launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the pip-installed
+  # formation-EXE
   local exe="$1" log="$2"; shift 2
   if command -v ros2 >/dev/null 2>&1; then
     ros2 run formation_ros "$exe" "$@" >"$out/$log.log" 2>&1 &
   else
-    "$(command -v "$exe")" "$@" >"$out/$log.log" 2>&1 &
+    "$(command -v "formation-$exe")" "$@" >"$out/$log.log" 2>&1 &
   fi
   pids+=($!); labels+=("$log")
   echo "$log $!" >>"$out/pids"

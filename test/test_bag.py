@@ -99,6 +99,7 @@ def test_report_numbers_equal_the_offline_runner(recorded):
         assert from_bag[key] == offline[key]
 
 
+@pytest.mark.slow
 def test_sigkilled_recorder_is_recovered_losing_at_most_0_2_s(tmp_path):
     bag = tmp_path / 'bag'
     domain = fresh_domain()
@@ -137,6 +138,7 @@ def test_sigkilled_recorder_is_recovered_losing_at_most_0_2_s(tmp_path):
     assert list(bag.glob('*.mcap.damaged'))
 
 
+@pytest.mark.slow
 def test_a_file_cut_anywhere_is_salvaged_up_to_the_cut(recorded, tmp_path):
     """A crash may cut the file inside any record, its length field included (read as a
     short struct): the salvage keeps every whole chunk before the cut and never raises."""

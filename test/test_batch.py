@@ -32,6 +32,7 @@ def local():
                      progress=False)
 
 
+@pytest.mark.slow
 def test_a_scheduler_and_two_worker_processes_give_the_local_rows(local, tmp_path):
     port = free_port()
     addr = f'tcp://127.0.0.1:{port}'
@@ -67,6 +68,7 @@ def test_a_scheduler_and_two_worker_processes_give_the_local_rows(local, tmp_pat
         assert summary[key] == local[1][key]
 
 
+@pytest.mark.slow
 def test_the_batch_prints_no_progress_bar_when_not_on_a_terminal(tmp_path):
     out = subprocess.run([sys.executable, '-m', 'formation_ros.cli', 'batch',
                           config_path('paper_inside'), '--samples', '6', '--dt', '0.005',

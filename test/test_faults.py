@@ -226,6 +226,7 @@ def min_distance_to(g, robot):
     return min(robot_distance(p[robot], p[o]) for o in p if o != robot)
 
 
+@pytest.mark.slow
 def test_follower_killed_stops_the_others_keep_going_and_it_rejoins():
     over = [('dt', 0.002), ('duration', 8.0), ('lockstep_timeout', 0.3)]
     with Graph(INSIDE, over, fresh_domain(), executor='single') as g:
@@ -259,6 +260,7 @@ def test_follower_killed_stops_the_others_keep_going_and_it_rejoins():
     assert offline['metrics']['final_formation_error']['follower1'] < 0.05
 
 
+@pytest.mark.slow
 def test_the_lockstep_timeout_fires_with_the_defaults():
     """A dead follower stalls the lockstep graph for lockstep_timeout (10 s by default) and no
     longer: the re-publishes every resend_period (0.5 s) do not restart the wait."""
@@ -277,6 +279,7 @@ def test_the_lockstep_timeout_fires_with_the_defaults():
         g.spin_until(lambda: sim.k >= k0 + 50, 30, 'the others go on')
 
 
+@pytest.mark.slow
 def test_supervisor_killed_nobody_stays_in_ll_and_it_resumes():
     over = [('dt', 0.002), ('duration', 30.0), ('lockstep_timeout', 0.3)]
     with Graph(OUTSIDE, over, fresh_domain(), executor='single') as g:
@@ -320,6 +323,7 @@ def run_script(args, env_extra=None, **kw):
                             **kw)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('layout,victim', [('nodes', 'sim'), ('robots', 'world')])
 def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path, layout, victim):
     out = tmp_path / 'run'
@@ -356,6 +360,7 @@ def test_sim_killed_controllers_stop_and_the_bag_is_finalized(tmp_path, layout, 
 
 # ------------------------------------------------------------------ communication loss
 
+@pytest.mark.slow
 def test_lossy_links_are_reported_in_the_verdict(tmp_path):
     from formation_ros.report.report import make_report
     bag = tmp_path / 'bag'
@@ -411,6 +416,7 @@ BAD_FILES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('change,message', BAD_FILES)
 def test_nodes_refuse_a_bad_parameter_file_naming_the_parameter(tmp_path, change, message):
     import re
@@ -478,6 +484,7 @@ def record_odometry(tmp_path, bag, before_full, after_full, room=None):
         rt.close()
 
 
+@pytest.mark.slow
 def test_recorder_on_a_full_disk_reports_and_keeps_what_it_wrote(tmp_path, capfd):
     bag = tmp_path / 'bag'
     error = record_odometry(tmp_path, bag, 200, 200, room=0)
@@ -489,6 +496,7 @@ def test_recorder_on_a_full_disk_reports_and_keeps_what_it_wrote(tmp_path, capfd
     assert rosbags_counts(bag) == mcap_counts(bag)
 
 
+@pytest.mark.slow
 def test_recorder_on_a_real_full_tmpfs(tmp_path):
     mnt = tmp_path / 'small'
     mnt.mkdir()

@@ -41,6 +41,7 @@ def test_lockstep_graph_in_one_process_equals_the_offline_runner(world):
                                          abs=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('layout,processes', [
     ('robots', ('world', 'reference', 'follower1', 'follower2')),
     ('nodes', ('sim', 'supervisor', 'reference', 'follower1', 'follower2'))])
@@ -66,6 +67,7 @@ def test_shell_script_runs_separate_processes_and_ends_cleanly(tmp_path, layout,
     assert 'Traceback' not in proc.stderr
 
 
+@pytest.mark.slow
 def test_shell_script_realtime_world_process_ends_cleanly(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
@@ -84,6 +86,7 @@ def test_shell_script_realtime_world_process_ends_cleanly(tmp_path):
         assert 'Traceback' not in (out / f'{name}.log').read_text()
 
 
+@pytest.mark.slow
 def test_shell_script_refuses_a_folder_that_holds_a_run(tmp_path):
     """A second run into the same --out would read the first run's logs as its own."""
     out = tmp_path / 'run'
@@ -114,6 +117,7 @@ def test_realtime_graph_runs_on_wall_clock_timers(world):
     assert sim.pose['reference'][1] == pytest.approx(5.0 * 2.0, rel=0.05)
 
 
+@pytest.mark.slow
 def test_six_followers_graph_in_one_process_equals_the_offline_runner():
     path = config_path('six_followers')
     over = [('duration', 3.0)]

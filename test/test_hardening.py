@@ -126,6 +126,7 @@ def test_make_scenario_says_when_it_cannot_make_one(capsys, monkeypatch, tmp_pat
         scenarios.checked_formation_scenario(3, seed=5, attempts=2)
 
 
+@pytest.mark.slow
 def test_a_second_graph_on_the_domain_is_refused():
     """Two graphs of one scenario on one ROS domain: their sims see each other (two
     publishers of /clock and of the odometry, two nodes of each name) and both stop
@@ -143,6 +144,7 @@ def test_a_second_graph_on_the_domain_is_refused():
         assert a.sim.k < a.sim.steps and b.sim.k < b.sim.steps
 
 
+@pytest.mark.slow
 def test_run_graph_takes_a_domain_no_other_run_holds(tmp_path):
     """scripts/free_domain.sh (run_graph.sh sources it): 42 held by another run -> 43; a
     domain the user set is kept."""

@@ -7,12 +7,15 @@ import sys
 import threading
 import time
 
+import pytest
+
 from formation_ros.core.engine import simulate
 from formation_ros.core.scenario import load_scenario
 
 from conftest import ROOT, config_path
 
 
+@pytest.mark.slow
 def test_progress_follows_the_log_to_done_quietly_off_a_terminal(tmp_path):
     log = tmp_path / 'world.log'
     log.write_text('[INFO] [1.0] [sim]: graph matched: step 0\n')
@@ -35,6 +38,7 @@ def test_progress_follows_the_log_to_done_quietly_off_a_terminal(tmp_path):
     assert out.stdout == '' and out.stderr == ''  # no bar: not a terminal
 
 
+@pytest.mark.slow
 def test_progress_ends_when_the_sims_process_is_gone(tmp_path):
     log = tmp_path / 'sim.log'
     log.write_text('')

@@ -12,6 +12,11 @@ from rclpy.task import Future
 from ..core.scenario import ScenarioError
 
 
+# every node of the graph: the parameters the file and the command line give are declared
+# as given (params.declare_scenario reads them back, the core checks them)
+NODE_OPTIONS = {'automatically_declare_parameters_from_overrides': True}
+
+
 def wall_clock():
     """A steady clock for timers that must run while sim time stands still."""
     return Clock(clock_type=ClockType.STEADY_TIME)

@@ -13,7 +13,7 @@ from rosbags.typesys import Stores, get_typestore
 from ..core.scenario import ScenarioError
 from ..wire.topics import graph_topics
 from . import node_params
-from .common import run_node
+from .common import NODE_OPTIONS, run_node
 from .params import declare_own, declare_scenario
 from .recorder import import_type
 
@@ -30,7 +30,7 @@ def foxglove_channel(topic, msgtype, typestore):
 
 class LiveViewNode(Node):
     def __init__(self, **kwargs):
-        super().__init__('live', **kwargs)
+        super().__init__('live', **NODE_OPTIONS, **kwargs)
         try:
             import foxglove
         except ImportError:
@@ -44,7 +44,7 @@ class LiveViewNode(Node):
                                             port=self.cfg['live_port'])
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.channels, self.subs, self.sent = {}, [], 0
-        for topic, msgtype, profile in graph_topics(self.sc, self.cfg['cmd_vel_stamped']):
+        for topic, msgtype, profile in graph_topics(self.sc, self.cfg['enable_stamped_cmd_vel']):
             channel = self.channels[topic] = foxglove_channel(topic, msgtype, typestore)
             self.subs.append(self.create_subscription(
                 import_type(msgtype), topic,

@@ -4,14 +4,19 @@ In one place so that a `-p name:=value` given to every process of the graph is k
 each of them, and a misspelt name is still refused (params.declare_scenario).
 """
 
+# one name and meaning for every node that publishes, subscribes or records cmd_vel (nav2's
+# name for it)
+STAMPED = {'enable_stamped_cmd_vel': (True, 'cmd_vel is geometry_msgs/TwistStamped (Jazzy '
+                                            'bases) or, false, Twist')}
+
 ROBOT = {
     'robot': ('', "this robot's name in the scenario; empty: the node's namespace"),
-    'cmd_vel_stamped': (True, 'publish geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+    **STAMPED,
 }
 
 SIM = {
     'cmd_timeout': (0.5, 'a command older than this [s] is taken as zero; 0 disables'),
-    'cmd_vel_stamped': (True, 'subscribe geometry_msgs/TwistStamped (Jazzy bases) or Twist'),
+    **STAMPED,
     'lockstep_timeout': (10.0, 'lockstep: wall seconds to wait for a command before '
                          'reporting it and taking zero'),
     'resend_period': (0.5, 'lockstep: wall seconds after which a step is re-published'),
@@ -52,14 +57,14 @@ REFERENCE = {
 RECORDER = {
     'output': ('', 'rosbag2 folder to create (must not exist)'),
     'chunk_period': (0.1, 'wall seconds between chunk flushes: the most a SIGKILL loses'),
-    'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
+    **STAMPED,
 }
 
 LIVE = {
     'live_host': ('127.0.0.1', 'the Foxglove WebSocket server binds here (0.0.0.0: every '
                   'interface, for the app on another machine)'),
     'live_port': (8765, 'its port (0: any free one)'),
-    'cmd_vel_stamped': (True, 'the robots publish TwistStamped (else Twist)'),
+    **STAMPED,
 }
 
 ALL = {k for spec in (ROBOT, SIM, SUPERVISOR, FOLLOWER, REFERENCE, RECORDER, LIVE)

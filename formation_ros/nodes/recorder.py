@@ -24,7 +24,7 @@ from ..core.scenario import ScenarioError
 from ..wire import qos
 from ..wire.topics import READY_TOPIC, SCENARIO_TOPIC, graph_topics
 from . import node_params
-from .common import run_node, wall_clock
+from .common import NODE_OPTIONS, run_node, wall_clock
 from .health import ERROR, OK, Health
 from .params import declare_own, declare_scenario
 
@@ -39,7 +39,7 @@ def import_type(name):
 
 class RecorderNode(Node):
     def __init__(self, **kwargs):
-        super().__init__('recorder', **kwargs)
+        super().__init__('recorder', **NODE_OPTIONS, **kwargs)
         self.sc = declare_scenario(self)
         self.cfg = declare_own(self, OWN)
         out = self.cfg['output']
@@ -55,7 +55,7 @@ class RecorderNode(Node):
             k: list(v) if isinstance(v, tuple) else v for k, v in self.sc.params.items()}}})
         self.bag.write(conn, time.time_ns(), serialize_message(String(data=text)))
         self.subs = []
-        for topic, msgtype, profile in graph_topics(self.sc, self.cfg['cmd_vel_stamped']):
+        for topic, msgtype, profile in graph_topics(self.sc, self.cfg['enable_stamped_cmd_vel']):
             conn = self.bag.connection(topic, msgtype, profile)
             self.subs.append(self.create_subscription(
                 import_type(msgtype), topic,

@@ -8,6 +8,7 @@ from ..core.scenario import ScenarioError
 from . import node_params
 from ..wire import qos
 from ..wire.topics import odom_topic
+from .common import NODE_OPTIONS
 from .params import declare_own, declare_scenario
 from ..wire.cdr import TwistStampedWriter, decode
 from ..wire.messages import decoded
@@ -19,7 +20,7 @@ class RobotNode(Node):
     """A node for one robot of the scenario, in the robot's namespace."""
 
     def __init__(self, node_name, own, **kwargs):
-        super().__init__(node_name, **kwargs)
+        super().__init__(node_name, **NODE_OPTIONS, **kwargs)
         self.sc = declare_scenario(self)
         self.cfg = declare_own(self, {**ROBOT_OWN, **own})
         name = self.cfg['robot'] or self.get_namespace().strip('/')
@@ -28,7 +29,7 @@ class RobotNode(Node):
             raise ScenarioError(f'robot: {name!r} is not one of the scenario robots {names}')
         self.robot = name
         self.finished = False
-        self.stamped = self.cfg['cmd_vel_stamped']
+        self.stamped = self.cfg['enable_stamped_cmd_vel']
         self.cmd_writer = TwistStampedWriter(self.robot)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
                                              'cmd_vel', qos.STREAM)

@@ -28,7 +28,7 @@ from ..core.timebase import step_nanoseconds
 from . import node_params
 from ..wire import qos
 from .health import ERROR, OK, WARN, Health
-from .common import run_node, wall_clock
+from .common import NODE_OPTIONS, run_node, wall_clock
 from .params import declare_own, declare_scenario
 from ..wire.cdr import OdometryWriter, decode_twist, decode_twist_stamped
 from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
@@ -42,7 +42,7 @@ EXIT_ANOTHER_GRAPH = 3
 
 class SimNode(Node):
     def __init__(self, **kwargs):
-        super().__init__('sim', **kwargs)
+        super().__init__('sim', **NODE_OPTIONS, **kwargs)
         self.sc = declare_scenario(self)
         self.cfg = declare_own(self, OWN)
         sc = self.sc
@@ -75,7 +75,7 @@ class SimNode(Node):
         self.next_progress = 0.0
         self.next_clock = 0
         self.origin_sent = False
-        stamped = self.cfg['cmd_vel_stamped']
+        stamped = self.cfg['enable_stamped_cmd_vel']
         self.odom_pub = {}
         self.cmd_sub = {}
         for n in self.names:

@@ -29,7 +29,7 @@ from ..core.timebase import ns_to_time
 from . import node_params
 from ..wire import qos
 from .health import OK, Health
-from .common import run_node, wall_clock
+from .common import NODE_OPTIONS, run_node, wall_clock
 from .markers import distances_message, safety_markers
 from ..wire.cdr import decode
 from .params import declare_own, declare_scenario
@@ -52,7 +52,7 @@ class SupervisorNode(Node):
         message (take_odometry) instead of a subscription (the world process), and a
         step's supervision of each follower is held until the sim has published that
         follower's odometry (release_supervision)."""
-        super().__init__('supervisor', **kwargs)
+        super().__init__('supervisor', **NODE_OPTIONS, **kwargs)
         self.in_process_odometry = in_process_odometry
         self.sc = sc = declare_scenario(self)
         self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime

@@ -45,7 +45,7 @@ def robot_events_topic(robot):
 FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 
 
-def graph_topics(scenario, cmd_vel_stamped=True):
+def graph_topics(scenario, stamped_cmd_vel=True):
     """[(topic, type name, QoSProfile)] of every topic the graph of ``scenario`` publishes."""
     ref = scenario.reference.name
     out = [(CLOCK_TOPIC, CLOCK, qos.CLOCK), (ORIGIN_TOPIC, CLOCK, qos.LATCHED),
@@ -55,7 +55,7 @@ def graph_topics(scenario, cmd_vel_stamped=True):
     for rb in scenario.robots:
         n = rb.name
         out += [(odom_topic(n), ODOM, qos.STREAM),
-                (cmd_vel_topic(n), TWIST_STAMPED if cmd_vel_stamped else TWIST, qos.STREAM),
+                (cmd_vel_topic(n), TWIST_STAMPED if stamped_cmd_vel else TWIST, qos.STREAM),
                 (mode_topic(n), DIAGNOSTICS, qos.LATCHED)]
         if n != ref:
             out += [(supervision_topic(n), DIAGNOSTICS, qos.STREAM),
