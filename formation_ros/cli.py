@@ -88,6 +88,21 @@ def cmd_robots(args):
     return 0
 
 
+def cmd_processes(args):
+    """The graph's processes (topology.py), a line each: label, executable, namespace ('-'
+    for none), use_sim_time, then the process's own -p arguments: for the shell scripts."""
+    from .nodes.node_params import ALL
+    from .topology import graph_processes, select
+    sc = load_scenario(resolve_config(args.config),
+                       [(k, v) for k, v in _overrides(args) if k not in ALL])
+    procs = select(graph_processes([rb.name for rb in sc.robots], sc.mode == 'lockstep',
+                                   args.layout, args.record, args.live), args.only)
+    for p in procs:
+        print(' '.join([p.label, p.exe, p.namespace or '-', str(p.sim_time).lower(),
+                        *p.params]))
+    return 0
+
+
 def cmd_events(args):
     from .nodes.events import collect_events
     events, matched = collect_events(wait=args.wait, settle=args.settle)
@@ -309,6 +324,15 @@ def build_parser():
     pg.add_argument('log', help="the log of the sim's process (world.log or sim.log)")
     pg.add_argument('--pid', type=int, help="stop when this process (the sim's) is gone")
     pg.set_defaults(func=cmd_progress)
+    pr = sub.add_parser('processes', help="the node graph's processes, a line each (for "
+                        'run_graph.sh)')
+    pr.add_argument('config')
+    pr.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+    pr.add_argument('--layout', default='robots', choices=('robots', 'nodes'))
+    pr.add_argument('--record', action='store_true')
+    pr.add_argument('--live', action='store_true')
+    pr.add_argument('--only', default='', help='comma-separated process labels')
+    pr.set_defaults(func=cmd_processes)
     rb = sub.add_parser('robots', help='print the robot names of a scenario, reference first')
     rb.add_argument('config')
     rb.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')

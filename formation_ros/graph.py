@@ -4,14 +4,15 @@ process per robot instead). Same nodes, same parameters, one executor."""
 import time
 
 import rclpy
-from .nodes.common import make_executor
 from rclpy.parameter import Parameter
 
+from .nodes.common import make_executor
 from .nodes.follower import FollowerNode
 from .nodes.reference import ReferenceNode
 from .nodes.sim import SimNode
 from .nodes.supervisor import SupervisorNode
-from .nodes.world import hand_odometry
+from .nodes.world import make_world
+from .topology import graph_processes
 
 
 def ros_args(params_file, overrides=()):
@@ -22,28 +23,35 @@ def ros_args(params_file, overrides=()):
     return args
 
 
-def build_graph(context, robots, reference, sim_time=True, record=None, world=False):
-    """Nodes of every robot, the supervisor and the sim, bound to ``context``; all but the
-    sim (the clock's source) on sim time. ``record``: a bag folder to record into.
-    ``world``: the sim hands odometry to the supervisor as in the world process (then the
-    supervisor cannot be taken out alone)."""
-    st = [Parameter('use_sim_time', value=sim_time)]
-    nodes = []
-    if record is not None:
+def process_nodes(process, context, record=None):
+    """The nodes of one process of the topology (topology.Process), bound to ``context``."""
+    st = [Parameter('use_sim_time', value=process.sim_time)]
+    own = [Parameter(k, value=v == 'true' if v in ('true', 'false') else v)
+           for k, v in (a.split(':=', 1) for a in process.params)]
+    ns = {'namespace': process.namespace} if process.namespace else {}
+    if process.exe == 'world':
+        return make_world(context=context, sim_overrides=own)
+    if process.exe == 'recorder':
         from .nodes.recorder import RecorderNode
-        nodes.append(RecorderNode(context=context,
-                                  parameter_overrides=[Parameter('output', value=str(record))]))
-    supervisor = SupervisorNode(context=context, parameter_overrides=st,
-                                in_process_odometry=world)
-    nodes.append(supervisor)
-    for name in robots:
-        cls = ReferenceNode if name == reference else FollowerNode
-        nodes.append(cls(context=context, namespace=name, parameter_overrides=st))
-    sim = SimNode(context=context, parameter_overrides=[
-        Parameter('wait_for_recorder', value=record is not None)])
-    nodes.append(sim)
-    if world:
-        hand_odometry(sim, supervisor)
+        return [RecorderNode(context=context, parameter_overrides=[
+            Parameter('output', value=str(record))])]
+    if process.exe == 'live':
+        from .nodes.live import LiveViewNode
+        return [LiveViewNode(context=context)]
+    cls = {'sim': SimNode, 'supervisor': SupervisorNode, 'reference': ReferenceNode,
+           'follower': FollowerNode}[process.exe]
+    return [cls(context=context, parameter_overrides=st + own, **ns)]
+
+
+def build_graph(context, scenario, record=None, world=False):
+    """Every node of the graph of ``scenario`` (topology.graph_processes: the layout
+    'robots' with ``world``, the sim handing odometry to the supervisor as in the world
+    process; else 'nodes'), bound to ``context``. ``record``: a bag folder to record into."""
+    nodes = []
+    for process in graph_processes([rb.name for rb in scenario.robots],
+                                   scenario.mode == 'lockstep', 'robots' if world else 'nodes',
+                                   record is not None):
+        nodes += process_nodes(process, context, record)
     return nodes
 
 
@@ -64,10 +72,7 @@ class Graph:
         self.world = world
         self.nodes, self.executor = [], None
         try:
-            self.nodes = build_graph(self.ctx, [rb.name for rb in self.sc.robots],
-                                     self.sc.reference.name,
-                                     sim_time=self.sc.mode == 'lockstep', record=record,
-                                     world=world)
+            self.nodes = build_graph(self.ctx, self.sc, record=record, world=world)
             # one executor for many nodes: the EventsExecutor is 2.3x faster here; tests that
             # kill a node use the SingleThreadedExecutor, which drops a removed node at once
             self.executor = make_executor(self.ctx, default=executor)

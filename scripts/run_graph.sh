@@ -3,11 +3,15 @@
 # and the supervisor in one process), and print the collision table the supervisor published.
 # Usage: scripts/run_graph.sh [SCENARIO] [--dt S] [--duration S] [--mode lockstep|realtime]
 #                             [--out DIR] [--no-record] [--layout robots|nodes] [--live]
+#                             [--only LABEL,...]
 #                             [-p name:=value ...]
 # Records every topic into DIR/bag (rosbag2, MCAP) unless --no-record. DIR must not hold a
 # run already (default: runs/<scenario>-<date>-<time>).
 # --layout nodes: the sim and the supervisor in processes of their own too (one per node).
 # --live: serve every topic to the Foxglove app (ws://localhost:8765; -p live_port:=N).
+# --only: start only these processes (labels: world or sim, supervisor, recorder, live, the
+# robots' names; `formation processes SCENARIO` lists them): a host's part of a graph that
+# runs over several machines (docs/deployment.md).
 # SCENARIO: a name from config/ (default paper_outside) or a file. Exits non-zero if any
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
@@ -21,7 +25,8 @@ export RMW_FASTRTPS_PUBLICATION_MODE="${RMW_FASTRTPS_PUBLICATION_MODE:-SYNCHRONO
 
 scenario=paper_outside
 if [ $# -gt 0 ] && [[ "$1" != -* ]]; then scenario="$1"; shift; fi
-dt=0.002; duration=""; mode=lockstep; out=""; record=1; layout=robots; live=0; extra=()
+dt=0.002; duration=""; mode=lockstep; out=""; record=1; layout=robots; live=0; only=""
+extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --dt) dt="$2"; shift 2 ;;
@@ -30,6 +35,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --no-record) record=0; shift ;;
     --live) live=1; shift ;;
+    --only) only="$2"; shift 2 ;;
     --layout) layout="$2"; shift 2 ;;
     -p) extra+=(-p "$2"); shift 2 ;;
     *) echo "run_graph: unknown option $1" >&2; exit 2 ;;
@@ -74,8 +80,6 @@ export ROS_LOG_DIR="$out/ros_log"
 
 params=(--ros-args --params-file "$config" -p "dt:=$dt" -p "mode:=$mode" "${extra[@]}")
 [ -n "$duration" ] && params+=(-p "duration:=$duration")
-simtime=(-p use_sim_time:=true)
-[ "$mode" = realtime ] && simtime=(-p use_sim_time:=false)
 
 launch() {  # launch EXE LOGNAME ARGS...: ros2 run when it exists, else the pip-installed
   # formation-EXE
@@ -106,29 +110,38 @@ trap 'stop_all; stop_recorder; exit 130' INT TERM
 
 echo "formation_ros: $name through the node graph ($what), domain $ROS_DOMAIN_ID"
 echo "formation_ros: output in $out"
-simargs=()
-if [ "$record" -eq 1 ]; then
-  launch recorder recorder "${params[@]}" -p "output:=$out/bag"
-  rec_pid=${pids[-1]}
-  simargs=(-p wait_for_recorder:=true)
+# what to start: the graph's topology, described once (formation_ros/topology.py)
+procargs=(--layout "$layout")
+[ "$record" -eq 1 ] && procargs+=(--record)
+[ "$live" -eq 1 ] && procargs+=(--live)
+[ -n "$only" ] && procargs+=(--only "$only")
+processes="$(formation processes "$config" "${sets[@]}" "${procargs[@]}")" || exit 2
+sim_pid=""; simlog=""
+while read -r label exe ns simt own; do
+  args=("${params[@]}")
+  [ "$ns" != "-" ] && args+=(-r "__ns:=$ns")
+  [ "$exe" != world ] && [ "$exe" != sim ] && args+=(-p "use_sim_time:=$simt")
+  for p in $own; do args+=(-p "$p"); done
+  [ "$exe" = recorder ] && args+=(-p "output:=$out/bag")
+  launch "$exe" "$label" "${args[@]}"
+  case "$exe" in
+    recorder) rec_pid=${pids[-1]} ;;
+    live) echo "formation_ros: live view for the Foxglove app: ws://localhost:$(sed -n 's/.*live_port:=\([0-9]*\).*/\1/p' <<<"${extra[*]:-}" | head -n 1 | grep . || echo 8765)" ;;
+    sim|world) sim_pid=${pids[-1]}; simlog="$out/$label.log" ;;
+  esac
+done <<<"$processes"
+if [ -z "$sim_pid" ]; then    # --only without the sim: this host's part runs until stopped
+  echo "formation_ros: started ${labels[*]} (no sim here); Ctrl-C stops them"
+  while :; do
+    for i in "${!pids[@]}"; do
+      if ! kill -0 "${pids[$i]}" 2>/dev/null; then
+        wait "${pids[$i]}"; echo "formation_ros: ${labels[$i]} exited with $?" >&2
+        stop_all; stop_recorder; exit 1
+      fi
+    done
+    sleep 0.5
+  done
 fi
-[ "$layout" = nodes ] && launch supervisor supervisor "${params[@]}" "${simtime[@]}"
-if [ "$live" -eq 1 ]; then
-  launch live live "${params[@]}"
-  echo "formation_ros: live view for the Foxglove app: ws://localhost:$(sed -n 's/.*live_port:=\([0-9]*\).*/\1/p' <<<"${extra[*]:-}" | head -n 1 | grep . || echo 8765)"
-fi
-for r in "${robots[@]}"; do
-  if [ "$r" = "${robots[0]}" ]; then exe=reference; else exe=follower; fi
-  launch "$exe" "$r" "${params[@]}" "${simtime[@]}" -r "__ns:=/$r"
-done
-if [ "$layout" = nodes ]; then
-  launch sim sim "${params[@]}" "${simargs[@]}"
-  simlog="$out/sim.log"
-else            # the world sets each node's clock itself: the sim is the clock's source
-  launch world world "${params[@]}" "${simargs[@]}"
-  simlog="$out/world.log"
-fi
-sim_pid=${pids[-1]}
 sim_done() { grep -q '\[sim\]: done:' "$simlog" 2>/dev/null; }
 progress_pid=""
 if [ "$mode" = lockstep ] && [ -t 1 ]; then   # a bar with an ETA, on a terminal only

@@ -28,11 +28,15 @@ def hand_odometry(sim, supervisor):
         {n: functools.partial(supervisor.release_supervision, n) for n in supervisor.followers})
 
 
-def make_world():
-    sim = SimNode(parameter_overrides=[Parameter('use_sim_time', value=False)])
+def make_world(context=None, sim_overrides=()):
+    """The world process's nodes: the sim (on the wall clock, the clock's source) and the
+    supervisor (on sim time in lockstep), the sim handing it odometry."""
+    ctx = {} if context is None else {'context': context}
+    sim = SimNode(parameter_overrides=[Parameter('use_sim_time', value=False),
+                                       *sim_overrides], **ctx)
     try:
         supervisor = SupervisorNode(in_process_odometry=True, parameter_overrides=[
-            Parameter('use_sim_time', value=sim.sc.mode == 'lockstep')])
+            Parameter('use_sim_time', value=sim.sc.mode == 'lockstep')], **ctx)
     except Exception:
         sim.destroy_node()
         raise
