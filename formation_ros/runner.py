@@ -5,6 +5,7 @@ It does what the node graph does, in the same order and on the same floats
 """
 
 from .core.engine import simulate
+from .core.scenario import Scenario
 
 
 def default_record_every(dt):
@@ -12,7 +13,8 @@ def default_record_every(dt):
     return max(1, int(round(0.01 / dt)))
 
 
-def run_scenario(sc, record_every=None, progress=None):
+def run_scenario(sc: Scenario, record_every: int | None = None,
+                 progress: bool | None = None) -> dict:
     """Simulate ``sc`` (a core.Scenario) from its start; returns the result as a dict.
     ``progress``: a bar on a terminal (None: when the run is long)."""
     start = [list(rb.pose) for rb in sc.robots]

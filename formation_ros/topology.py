@@ -28,7 +28,8 @@ class Process:
     params: tuple = ()
 
 
-def graph_processes(robots, lockstep=True, layout='robots', record=False, live=False):
+def graph_processes(robots: list[str], lockstep: bool = True, layout: str = 'robots',
+                    record: bool = False, live: bool = False) -> list[Process]:
     """The processes of a graph of ``robots`` (the reference first), in start order."""
     if layout not in LAYOUTS:
         raise ValueError(f'layout: expected one of {LAYOUTS}, got {layout!r}')
@@ -48,7 +49,7 @@ def graph_processes(robots, lockstep=True, layout='robots', record=False, live=F
     return out
 
 
-def select(processes, only):
+def select(processes: list[Process], only: str | None) -> list[Process]:
     """The processes named in ``only`` (labels, comma-separated; '' or None: all); an
     unknown name is refused naming the ones there are."""
     if not only:

@@ -24,7 +24,7 @@ from .lookahead import ROLL_FLOATS, lookahead_numbers
 from .metrics import (COUNTS, F_UNSETTLED, FINAL_FLOATS, final_formation_errors,
                       formation_tolerances, summarize)
 from .robot_model import MODELS, heading_trig
-from .scenario import ScenarioError
+from .scenario import Scenario, ScenarioError  # noqa: F401 (Scenario: a type hint)
 from .switching import (STRATEGY_CODES, SW_FLOATS, SW_INTS, VR, clearances, decode_events,
                         design_code)
 from .terminal_attractor import ATTRACTOR_CODES
@@ -250,8 +250,9 @@ def check_size(sc, samples, traj_rows):
             'expected a run that fits (a shorter duration, or a coarser record)')
 
 
-def simulate(sc, starts, record_every=None, event_rows=64, progress=None, jit=None,
-             seeds=None):
+def simulate(sc: 'Scenario', starts, record_every: int | None = None, event_rows: int = 64,
+             progress: bool | None = None, jit: bool | None = None,
+             seeds: list[int] | None = None) -> list[dict]:
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
     'events' (Event objects), 'metrics' (the JSON contract's block) and 'trajectory'
     (recorded every ``record_every`` steps and at the end; None: only start and end).

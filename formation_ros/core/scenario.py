@@ -9,6 +9,7 @@ conditions (22)-(24), Proposition 1, l != 0, and the assumptions of sec. 2.1.
 import dataclasses
 import math
 import re
+from collections.abc import Iterable
 
 import yaml
 
@@ -304,7 +305,7 @@ def flatten(tree, prefix=''):
     return out
 
 
-def read_parameter_file(path):
+def read_parameter_file(path: str) -> dict:
     """The flat scenario parameters of a ROS 2 parameter file: its ``/**`` entry (or its only
     entry). Entries for one node (``/sim:``, ``/follower1/follower:``) are that node's own
     and are left to it."""
@@ -324,7 +325,7 @@ def read_parameter_file(path):
     return flat
 
 
-def parse_override(text):
+def parse_override(text: str) -> tuple[str, object]:
     """'key=value' from the command line; the value is read as YAML ('[1, 2]', '2.5', 'auto')."""
     if '=' not in text:
         raise ScenarioError(f'--set {text!r}: expected key=value')
@@ -337,7 +338,7 @@ def parse_override(text):
     return key, value
 
 
-def load_scenario(path, overrides=()):
+def load_scenario(path: str, overrides: Iterable[tuple[str, object]] = ()) -> 'Scenario':
     """Read, override and validate a scenario file. ``overrides``: (key, value) pairs."""
     flat = read_parameter_file(path)
     for key, value in overrides:
@@ -405,8 +406,9 @@ def _bounded(key, prm, value):
             raise ScenarioError(f'{key}: must be < {prm.high:g}, got {value!r}')
 
 
-def scenario_from_parameters(flat):
-    """Validate flat parameters and build a Scenario; raises ScenarioError naming the key."""
+def _values(flat):
+    """Every parameter of the schema, present (or defaulted), of its type, within its
+    bounds: {key: value}."""
     if 'robots' not in flat:
         raise ScenarioError('robots: missing; list the robot names, the reference first')
     robots = flat['robots']
@@ -440,7 +442,11 @@ def scenario_from_parameters(flat):
     for n in names:
         if not _NAME.match(n):
             raise ScenarioError(f'robots: {n!r} is not a valid ROS name (letters, digits, _)')
+    return val
 
+
+def _choices(val):
+    """The parameters that name one of a few things; 'auto' filters resolved."""
     try:
         check_exponent(val['p'], val['q'], name='p, q')
     except ValueError as exc:
@@ -458,7 +464,11 @@ def scenario_from_parameters(flat):
     if val['target_design'] not in TARGET_DESIGNS:
         raise ScenarioError(f"target_design: expected one of {TARGET_DESIGNS}, got "
                             f"{val['target_design']!r}")
-    D, d, R_bar = val['D'], val['d'], val['R_bar']
+
+
+def _path_and_step(val, ref):
+    """The reference's path (assumption iii) and a step the results mean something at."""
+    d = val['d']
     # a step the results mean something at: the attractor gets at least MIN_STEPS_IN_T_R
     # steps to reach P_x, and two robots closing at 2 v_r cross less than the margin d of the
     # collision check (eq. 5) between two checks
@@ -469,7 +479,6 @@ def scenario_from_parameters(flat):
                             f"fewer than {MIN_STEPS_IN_T_R} steps in T_r = {val['T_r']:g} s; "
                             f"expected a step <= {val['T_r'] / MIN_STEPS_IN_T_R:g} s")
     # assumption (iii): the reference follows a smooth path with positive velocity
-    ref = names[0]
     path = ReferencePath(val[f'{ref}.path'], tuple(val[f'{ref}.u_r']),
                          val[f'{ref}.sine_amplitude'], val[f'{ref}.sine_period'])
     if path.kind not in PATHS:
@@ -485,7 +494,13 @@ def scenario_from_parameters(flat):
     if val['strategy'] == 'lookahead' and val['lookahead_dt'] < val['dt']:
         raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
                             f"{val['lookahead_dt']}")
+    return path
 
+
+def _robots(val, names, D, d, R_bar):
+    """The robots, each follower's clearance checked (eqs. 7, 22; Theorem 1 in formation),
+    the priorities (assumption iv)."""
+    ref = names[0]
     robots = []
     for i, n in enumerate(names):
         clr = None
@@ -516,7 +531,11 @@ def scenario_from_parameters(flat):
     if min(prios) != robots[0].priority:
         raise ScenarioError(f'{ref}.priority: the reference must have the highest priority '
                             f'(smallest number), got {robots[0].priority} > {min(prios)}')
+    return robots
 
+
+def _check_starts(robots, D, d, R_bar):
+    """The start poses: inside R_bar, eq. (15) from the reference, no two bodies touching."""
     x0, y0 = robots[0].pose[:2]
     for rb in robots[1:]:
         rho = math.hypot(rb.pose[0] - x0, rb.pose[1] - y0)
@@ -532,35 +551,51 @@ def scenario_from_parameters(flat):
             raise ScenarioError(f'{b.name}.pose: starts {rho:.4g} from {a.name}, in '
                                 f'physical contact (rho <= 2 D = {2 * D:g})')
 
-    l_desired = tuple(val['l_desired'])
-    if val['target_design'] == 'fixed':
-        for k, ld in enumerate(l_desired):
-            if not ld > 2.0 * (D + d):                      # eq. (23)
-                raise ScenarioError(
-                    f'l_desired: l_{k + 1}3^d = {ld} breaks eq. (23): it must exceed '
-                    f'2 (D + d) = {2 * (D + d):g}')
-        # eq. (24) in formation: any two robots that can lead together are closer than
-        # l_13^d + l_23^d (the switch re-checks it with the actual positions)
-        # (the lowest-priority robot never leads; formation spots as seen heading +y)
-        leads = sorted(robots, key=lambda rb: rb.priority)[:-1]
-        spot = {rb.name: (rb.clearance[0], -rb.clearance[1]) if rb.clearance else (0.0, 0.0)
-                for rb in leads}
-        for a, b in robot_pairs(leads):
-            rho = math.dist(spot[a.name], spot[b.name])
-            # Theorem 1 at P_x: its robot's centre is within l^d + D of either leader
-            reach = min(math.hypot(*spot[a.name]) + l_desired[0],
-                        math.hypot(*spot[b.name]) + l_desired[1]) + D
-            if not reach < R_bar:
-                raise ScenarioError(
-                    f'l_desired: ({l_desired[0]}, {l_desired[1]}) puts P_x of leaders '
-                    f'{a.name}, {b.name} up to {reach:.4g} from the reference, not inside '
-                    f'R_bar = {R_bar} (Theorem 1: min(|slot| + l^d) + D must be < R_bar)')
-            if not rho < sum(l_desired):
-                raise ScenarioError(
-                    f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '
-                    f'leaders {a.name}, {b.name}: rho_12 = {rho:.4g} in formation must '
-                    f'be < l_13^d + l_23^d = {sum(l_desired):g}')
 
+def _check_fixed_targets(val, robots, D, d, R_bar):
+    """A fixed P_x design (target_design: fixed): eqs. (23), (24) and Theorem 1 at P_x."""
+    l_desired = tuple(val['l_desired'])
+    if val['target_design'] != 'fixed':
+        return
+    for k, ld in enumerate(l_desired):
+        if not ld > 2.0 * (D + d):                      # eq. (23)
+            raise ScenarioError(
+                f'l_desired: l_{k + 1}3^d = {ld} breaks eq. (23): it must exceed '
+                f'2 (D + d) = {2 * (D + d):g}')
+    # eq. (24) in formation: any two robots that can lead together are closer than
+    # l_13^d + l_23^d (the switch re-checks it with the actual positions)
+    # (the lowest-priority robot never leads; formation spots as seen heading +y)
+    leads = sorted(robots, key=lambda rb: rb.priority)[:-1]
+    spot = {rb.name: (rb.clearance[0], -rb.clearance[1]) if rb.clearance else (0.0, 0.0)
+            for rb in leads}
+    for a, b in robot_pairs(leads):
+        rho = math.dist(spot[a.name], spot[b.name])
+        # Theorem 1 at P_x: its robot's centre is within l^d + D of either leader
+        reach = min(math.hypot(*spot[a.name]) + l_desired[0],
+                    math.hypot(*spot[b.name]) + l_desired[1]) + D
+        if not reach < R_bar:
+            raise ScenarioError(
+                f'l_desired: ({l_desired[0]}, {l_desired[1]}) puts P_x of leaders '
+                f'{a.name}, {b.name} up to {reach:.4g} from the reference, not inside '
+                f'R_bar = {R_bar} (Theorem 1: min(|slot| + l^d) + D must be < R_bar)')
+        if not rho < sum(l_desired):
+            raise ScenarioError(
+                f'l_desired: ({l_desired[0]}, {l_desired[1]}) breaks eq. (24) for '
+                f'leaders {a.name}, {b.name}: rho_12 = {rho:.4g} in formation must '
+                f'be < l_13^d + l_23^d = {sum(l_desired):g}')
+
+
+def scenario_from_parameters(flat: dict) -> 'Scenario':
+    """Validate flat parameters and build a Scenario; raises ScenarioError naming the key."""
+    val = _values(flat)
+    names = val['robots']
+    _choices(val)
+    D, d, R_bar = val['D'], val['d'], val['R_bar']
+    path = _path_and_step(val, names[0])
+    robots = _robots(val, names, D, d, R_bar)
+    _check_starts(robots, D, d, R_bar)
+    _check_fixed_targets(val, robots, D, d, R_bar)
+    l_desired = tuple(val['l_desired'])
     used = {k: (tuple(v) if isinstance(v, list) else v) for k, v in val.items()}
     return Scenario(
         name=val['scenario'], robots=tuple(robots), path=path, D=D, d=d, R_bar=R_bar,
