@@ -1,0 +1,129 @@
+"""The graph split over simulated hosts: three Linux network namespaces joined by a bridge in
+a fourth (nothing else in any of them, so no packet leaves the machine), the world and the
+recorder on one, the reference and follower 1 on the second, follower 2 on the third, each
+started by `scripts/run_graph.sh --only`. Lockstep: the collision table equals the offline
+runner's to 1e-9, with multicast discovery (SUBNET) and with a Fast DDS discovery server.
+Skipped with the reason where network namespaces cannot be made (not root, no `ip`)."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+from ros_helpers import fresh_domain
+
+pytestmark = pytest.mark.slow
+RUN_GRAPH = os.path.join(ROOT, 'scripts', 'run_graph.sh')
+HOSTS = {'a': 'world,recorder', 'b': 'reference,follower1', 'c': 'follower2'}
+SUBNET = '10.77.{}.'
+
+
+def sh(*cmd, check=True):
+    return subprocess.run(list(cmd), capture_output=True, text=True, check=check)
+
+
+def namespaces_allowed():
+    if shutil.which('ip') is None:
+        return 'no `ip` command'
+    if os.geteuid() != 0:
+        return 'not root: network namespaces need CAP_SYS_ADMIN'
+    probe = f'frprobe{os.getpid()}'
+    got = sh('ip', 'netns', 'add', probe, check=False)
+    if got.returncode != 0:
+        return f'ip netns add failed: {got.stderr.strip()}'
+    sh('ip', 'netns', 'del', probe, check=False)
+    return None
+
+
+@pytest.fixture
+def hosts():
+    """Namespaces '<tag>a', '<tag>b', '<tag>c' (10.77.N.1-3/24) on a bridge in '<tag>hub',
+    each with a multicast route on its veth; {'a': (ns, ip), ...}."""
+    why = namespaces_allowed()
+    if why:
+        pytest.skip(f'simulated hosts need network namespaces: {why}')
+    tag = f'fr{os.getpid() % 10000}'
+    net = SUBNET.format(os.getpid() % 200 + 20)
+    hub = f'{tag}hub'
+    made = []
+    try:
+        sh('ip', 'netns', 'add', hub)
+        made.append(hub)
+        sh('ip', '-n', hub, 'link', 'add', 'br0', 'type', 'bridge')
+        sh('ip', '-n', hub, 'link', 'set', 'br0', 'up')
+        out = {}
+        for k, (name, _) in enumerate(HOSTS.items(), 1):
+            ns = f'{tag}{name}'
+            sh('ip', 'netns', 'add', ns)
+            made.append(ns)
+            sh('ip', 'link', 'add', f'{tag}{name}0', 'netns', ns, 'type', 'veth', 'peer',
+               'name', f'{tag}{name}1', 'netns', hub)
+            sh('ip', '-n', hub, 'link', 'set', f'{tag}{name}1', 'master', 'br0', 'up')
+            sh('ip', '-n', ns, 'addr', 'add', f'{net}{k}/24', 'dev', f'{tag}{name}0')
+            sh('ip', '-n', ns, 'link', 'set', f'{tag}{name}0', 'up')
+            sh('ip', '-n', ns, 'link', 'set', 'lo', 'up')
+            sh('ip', '-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', f'{tag}{name}0')
+            out[name] = (ns, f'{net}{k}')
+        yield out
+    finally:
+        for ns in reversed(made):
+            sh('ip', 'netns', 'del', ns, check=False)
+
+
+def start(ns, only, out, env, extra=()):
+    return subprocess.Popen(
+        ['ip', 'netns', 'exec', ns, 'bash', RUN_GRAPH, 'paper_outside', '--dt', '0.01',
+         '--duration', '2.0', '--only', only, '--out', str(out), *extra],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+
+
+def stop(proc):
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    return proc.communicate()
+
+
+@pytest.mark.parametrize('discovery', ['subnet', 'server'])
+def test_graph_over_three_hosts_equals_the_offline_runner(hosts, tmp_path, discovery):
+    env = dict(os.environ, FORMATION_DISCOVERY_RANGE='SUBNET',
+               ROS_DOMAIN_ID=str(fresh_domain()))
+    env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    server = None
+    if discovery == 'server':
+        ns, ip = hosts['a']
+        exe = os.path.join(os.path.dirname(sys.executable), 'fast-discovery-server')
+        server = subprocess.Popen(['ip', 'netns', 'exec', ns, exe, '-i', '0', '-l', ip,
+                                   '-p', '11811'], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True, start_new_session=True)
+        env['ROS_DISCOVERY_SERVER'] = f'{ip}:11811'
+    procs = {}
+    try:
+        for name in ('b', 'c', 'a'):                 # the world last, as run_graph.sh does
+            procs[name] = start(hosts[name][0], HOSTS[name], tmp_path / name, env)
+        world_out, world_err = procs['a'].communicate(timeout=240)
+        assert procs['a'].returncode == 0, world_out[-2000:] + world_err[-3000:]
+        assert 'sim: done: 200 steps' in world_out
+        for name in ('b', 'c'):
+            assert procs[name].poll() is None, stop(procs[name])    # still running: up all along
+    finally:
+        outs = {name: stop(p) for name, p in procs.items()}
+        if server is not None:
+            stop(server)
+    for name in ('b', 'c'):
+        assert 'no sim here' in outs[name][0], outs[name]
+    compare = subprocess.run(
+        [sys.executable, '-m', 'formation_ros.cli', 'run', 'paper_outside', '--dt', '0.01',
+         '--duration', '2.0', '--compare', str(tmp_path / 'a' / 'events.json')],
+        capture_output=True, text=True, cwd=ROOT)
+    assert compare.returncode == 0, compare.stdout + compare.stderr
+    assert "equal the offline runner's to 1e-09" in compare.stdout
