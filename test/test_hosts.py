@@ -1,15 +1,18 @@
-"""The graph split over simulated hosts: three Linux network namespaces joined by a bridge in
-a fourth (nothing else in any of them, so no packet leaves the machine), the world and the
+"""The graph split over simulated hosts: three Linux network namespaces joined through a
+fourth (nothing else in any of them, so no packet leaves the machine), the world and the
 recorder on one, the reference and follower 1 on the second, follower 2 on the third, each
 started by `scripts/run_graph.sh --only`. Lockstep: the collision table equals the offline
-runner's to 1e-9, with multicast discovery (SUBNET) and with a Fast DDS discovery server.
-Skipped with the reason where network namespaces cannot be made (not root, no `ip`)."""
+runner's to 1e-9, with multicast discovery (SUBNET, the hosts on one bridge) and with a Fast
+DDS discovery server (the hosts on routed subnets, where multicast does not pass; without
+the server nothing is found). Skipped with the reason where network namespaces cannot be
+made (not root, no `ip`)."""
 
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -40,34 +43,49 @@ def namespaces_allowed():
 
 
 @pytest.fixture
-def hosts():
-    """Namespaces '<tag>a', '<tag>b', '<tag>c' (10.77.N.1-3/24) on a bridge in '<tag>hub',
-    each with a multicast route on its veth; {'a': (ns, ip), ...}."""
+def hosts(request):
+    """Namespaces '<tag>a', '<tag>b', '<tag>c' joined through '<tag>hub', each with a
+    multicast route on its veth; {'a': (ns, ip), ...}. ``request.param`` 'bridged': one
+    subnet on a bridge (multicast reaches every host); 'routed': a subnet per host, the hub
+    a router (IP forwarding, no multicast routing), as across Wi-Fi segments or routers:
+    only unicast gets through."""
     why = namespaces_allowed()
     if why:
         pytest.skip(f'simulated hosts need network namespaces: {why}')
+    routed = getattr(request, 'param', 'bridged') == 'routed'
     tag = f'fr{os.getpid() % 10000}'
-    net = SUBNET.format(os.getpid() % 200 + 20)
+    base = os.getpid() % 50 * 4 + 20
     hub = f'{tag}hub'
     made = []
     try:
         sh('ip', 'netns', 'add', hub)
         made.append(hub)
-        sh('ip', '-n', hub, 'link', 'add', 'br0', 'type', 'bridge')
-        sh('ip', '-n', hub, 'link', 'set', 'br0', 'up')
+        if routed:
+            sh('ip', 'netns', 'exec', hub, 'sysctl', '-qw', 'net.ipv4.ip_forward=1')
+        else:
+            sh('ip', '-n', hub, 'link', 'add', 'br0', 'type', 'bridge')
+            sh('ip', '-n', hub, 'link', 'set', 'br0', 'up')
         out = {}
-        for k, (name, _) in enumerate(HOSTS.items(), 1):
-            ns = f'{tag}{name}'
+        for k, name in enumerate(HOSTS, 1):
+            ns, here, there = f'{tag}{name}', f'{tag}{name}0', f'{tag}{name}1'
             sh('ip', 'netns', 'add', ns)
             made.append(ns)
-            sh('ip', 'link', 'add', f'{tag}{name}0', 'netns', ns, 'type', 'veth', 'peer',
-               'name', f'{tag}{name}1', 'netns', hub)
-            sh('ip', '-n', hub, 'link', 'set', f'{tag}{name}1', 'master', 'br0', 'up')
-            sh('ip', '-n', ns, 'addr', 'add', f'{net}{k}/24', 'dev', f'{tag}{name}0')
-            sh('ip', '-n', ns, 'link', 'set', f'{tag}{name}0', 'up')
+            sh('ip', 'link', 'add', here, 'netns', ns, 'type', 'veth', 'peer', 'name', there,
+               'netns', hub)
+            net = SUBNET.format(base + (k if routed else 0))
+            if routed:
+                sh('ip', '-n', hub, 'addr', 'add', f'{net}254/24', 'dev', there)
+                sh('ip', '-n', hub, 'link', 'set', there, 'up')
+            else:
+                sh('ip', '-n', hub, 'link', 'set', there, 'master', 'br0', 'up')
+            ip = f'{net}{k}'
+            sh('ip', '-n', ns, 'addr', 'add', f'{ip}/24', 'dev', here)
+            sh('ip', '-n', ns, 'link', 'set', here, 'up')
             sh('ip', '-n', ns, 'link', 'set', 'lo', 'up')
-            sh('ip', '-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', f'{tag}{name}0')
-            out[name] = (ns, f'{net}{k}')
+            sh('ip', '-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', here)
+            if routed:
+                sh('ip', '-n', ns, 'route', 'add', 'default', 'via', f'{net}254')
+            out[name] = (ns, ip)
         yield out
     finally:
         for ns in reversed(made):
@@ -93,10 +111,13 @@ def stop(proc):
     return proc.communicate()
 
 
-@pytest.mark.parametrize('discovery', ['subnet', 'server'])
+@pytest.mark.parametrize('hosts, discovery', [('bridged', 'subnet'), ('routed', 'server')],
+                         indirect=['hosts'], ids=['multicast', 'discovery-server'])
 def test_graph_over_three_hosts_equals_the_offline_runner(hosts, tmp_path, discovery):
+    """Fast DDS's shared-memory transport reaches across network namespaces (one /dev/shm),
+    so the processes use UDP only (FASTDDS_BUILTIN_TRANSPORTS=UDPv4), as between machines."""
     env = dict(os.environ, FORMATION_DISCOVERY_RANGE='SUBNET',
-               ROS_DOMAIN_ID=str(fresh_domain()))
+               ROS_DOMAIN_ID=str(fresh_domain()), FASTDDS_BUILTIN_TRANSPORTS='UDPv4')
     env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
     server = None
     if discovery == 'server':
@@ -127,3 +148,21 @@ def test_graph_over_three_hosts_equals_the_offline_runner(hosts, tmp_path, disco
         capture_output=True, text=True, cwd=ROOT)
     assert compare.returncode == 0, compare.stdout + compare.stderr
     assert "equal the offline runner's to 1e-09" in compare.stdout
+
+
+@pytest.mark.parametrize('hosts', ['routed'], indirect=True)
+def test_a_routed_graph_without_the_server_finds_no_one(hosts, tmp_path):
+    """The control of the discovery-server case: on routed subnets multicast discovery does
+    not reach the other hosts, so the lockstep sim is still waiting for the graph."""
+    env = dict(os.environ, FORMATION_DISCOVERY_RANGE='SUBNET',
+               ROS_DOMAIN_ID=str(fresh_domain()), FASTDDS_BUILTIN_TRANSPORTS='UDPv4')
+    env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    procs = {name: start(hosts[name][0], HOSTS[name], tmp_path / name, env)
+             for name in ('b', 'c', 'a')}
+    try:
+        time.sleep(20)
+        assert procs['a'].poll() is None                 # no step: nobody found
+    finally:
+        outs = {name: stop(p) for name, p in procs.items()}
+    assert 'sim: done' not in outs['a'][0]
+
