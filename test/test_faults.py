@@ -547,3 +547,16 @@ def test_every_node_reports_its_health_on_diagnostics():
         sim = statuses['formation_ros: sim']
         assert 'rejected' in sim.message
         assert {kv.key: kv.value for kv in sim.values}['rejected'] == '1'
+
+
+@pytest.mark.slow
+def test_the_formation_keeps_safe_over_slow_lossy_links():
+    """Realtime, 100 ms delay and 10% loss on both links (the relay and the command path,
+    injected: there is no netem): no contact, and the formation error stays a lag of about
+    v_r x delay (5 m/s x 0.1 s per link) instead of growing."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'scripts', 'study'))
+    from link_faults import run_case
+    r = run_case(INSIDE, 0.10, 0.10, 8.0, fresh_domain())
+    assert not r['contact'] and r['closest'] > 2 * 2.25
+    assert r['final'] < 2 * 5.0 * 0.10 + 0.05, r
+    assert r['dropped_cmds'] > 0 and r['dropped_relays'] > 0      # the faults acted

@@ -27,6 +27,11 @@ SIM = {
                      'time reads it; the control itself runs on the stamps); 0: every step'),
     'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
                           'and its odometry subscriptions before step 0'),
+    'cmd_drop_rate': (0.0, 'fault injection: share [0, 1) of received commands dropped (a '
+                      'lossy link to the robots; lockstep recovers them by re-publishing)'),
+    'cmd_delay': (0.0, 'fault injection, realtime: apply each received command this late '
+                  '[s] (a slow link to the robots)'),
+    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
 }
 
 SUPERVISOR = {

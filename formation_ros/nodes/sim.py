@@ -11,6 +11,8 @@ during the last step; a command_delay holds each command that long). Modes:
     than cmd_timeout (sim seconds; 0 disables) is taken as zero.
 """
 
+import collections
+import random
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
@@ -22,6 +24,7 @@ from std_msgs.msg import Bool
 
 from ..core.disturbance import delayed_command, observed_pose
 from ..core.limits import actuator_limits
+from ..core.scenario import ScenarioError
 from ..core.robot_model import MODELS, heading_trig, model_step
 from ..core.validation import bad_twist_field
 from ..core.timebase import step_nanoseconds
@@ -65,6 +68,17 @@ class SimNode(Node):
         self.end = Future()         # done with the step count when the run is (spin on it)
         self.exit_code = 0
         self.rejects = RejectCounter(self)
+        # injected faults on the command path (the link from the robots): drops and a delay
+        if not 0.0 <= self.cfg['cmd_drop_rate'] < 1.0:
+            raise ScenarioError(f"cmd_drop_rate: must be in [0, 1), got "
+                                f"{self.cfg['cmd_drop_rate']}")
+        if self.cfg['cmd_delay'] < 0.0 or (self.cfg['cmd_delay'] > 0.0 and self.lockstep):
+            raise ScenarioError(f"cmd_delay: must be >= 0, and 0 in lockstep (there the "
+                                f"core's command_delay holds commands), got "
+                                f"{self.cfg['cmd_delay']}")
+        self.fault_rng = random.Random(self.cfg['fault_seed'])
+        self.dropped_cmds = 0
+        self.cmd_queue = {n: collections.deque() for n in self.names}  # (due ns, (v, w))
         self.missing = 0
         self.resent = 0             # lockstep: steps re-published for a missing command
         self.absent = set()         # lockstep: robots given up on until they command again
@@ -94,6 +108,7 @@ class SimNode(Node):
                                      qos.LATCHED)
         self.health = Health(self, self.check_health, lambda: {
             'rejected': self.rejects.total, 'steps re-published': self.resent,
+            'commands dropped (injected)': self.dropped_cmds,
             'missing commands': self.missing})
         self.timer = self.create_timer(0.01 if self.lockstep else self.dt, self.on_timer,
                                        clock=wall_clock())
@@ -114,6 +129,10 @@ class SimNode(Node):
             stamp, u, field = None, None, f'bytes ({type(exc).__name__}: {exc})'
         if u is None:                   # unreadable: nothing to match a step with
             self.rejects.reject(cmd_vel_topic(name), field)
+            return
+        if self.cfg['cmd_drop_rate'] > 0 and \
+                self.fault_rng.random() < self.cfg['cmd_drop_rate']:
+            self.dropped_cmds += 1          # an injected loss: as if it never came
             return
         if field is not None:
             # rejected: counted, named, and the last good command holds (never integrated)
@@ -136,7 +155,11 @@ class SimNode(Node):
                 if len(self.pending) + len(self.absent - set(self.pending)) >= len(self.names):
                     self.advance()
         else:
-            self.latest[name] = (self.get_clock().now().nanoseconds, u)
+            now = self.get_clock().now().nanoseconds
+            if self.cfg['cmd_delay'] > 0.0:
+                self.cmd_queue[name].append((now + int(self.cfg['cmd_delay'] * 1e9), u))
+            else:
+                self.latest[name] = (now, u)
 
     # -------------------------------------------------------------- stepping
     def publish_step(self):
@@ -331,6 +354,10 @@ class SimNode(Node):
             self.publish_step()
             return
         now = self.get_clock().now().nanoseconds
+        for n, queue in self.cmd_queue.items():     # injected delay: the commands now due
+            while queue and queue[0][0] <= now:
+                due, u = queue.popleft()
+                self.latest[n] = (due, u)
         timeout = self.cfg['cmd_timeout']
         commands = {}
         for n in self.names:
