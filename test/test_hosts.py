@@ -166,3 +166,76 @@ def test_a_routed_graph_without_the_server_finds_no_one(hosts, tmp_path):
         outs = {name: stop(p) for name, p in procs.items()}
     assert 'sim: done' not in outs['a'][0]
 
+
+
+def odom_track(run, robot):
+    t = run['trajectory']['t']
+    return list(zip(t, run['trajectory']['robots'][robot]))
+
+
+@pytest.mark.parametrize('hosts', ['bridged'], indirect=True)
+def test_a_partition_stops_the_robots_cut_off_and_all_rejoin(hosts, tmp_path):
+    """Realtime, 50 Hz: follower 2's host loses its link for 2 s mid-run. Follower 2 stands
+    (its commands stop reaching the sim, which zeroes them after cmd_timeout; its own
+    watchdog stops it after input_timeout), the reference and follower 1 keep driving and
+    nobody touches; when the link is back all rejoin the formation. The report's verdict
+    says what the partition did; the bag holds every message the recorder took."""
+    from formation_ros.bag.reader import read_bag
+    from formation_ros.report.report import make_report
+    env = dict(os.environ, FORMATION_DISCOVERY_RANGE='SUBNET',
+               ROS_DOMAIN_ID=str(fresh_domain()), FASTDDS_BUILTIN_TRANSPORTS='UDPv4')
+    env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    extra = ('--mode', 'realtime', '-p', 'rate:=50.0', '-p', 'strategy:=lookahead')
+    procs = {}
+    ns_c = hosts['c'][0]
+    veth_c = f'{ns_c}0'
+    try:
+        for name in ('b', 'c', 'a'):
+            procs[name] = subprocess.Popen(
+                ['ip', 'netns', 'exec', hosts[name][0], 'bash', RUN_GRAPH, 'paper_inside',
+                 '--duration', '14.0', '--only', HOSTS[name], '--out', str(tmp_path / name),
+                 *extra], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                text=True, start_new_session=True)
+        # the world's log says when the sim started; cut 4 s later, for 2 s
+        log = tmp_path / 'a' / 'world.log'
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (
+                log.exists() and 'graph' in log.read_text() or
+                log.exists() and 'supervising' in log.read_text()):
+            time.sleep(0.2)
+        time.sleep(4.0)
+        sh('ip', '-n', ns_c, 'link', 'set', veth_c, 'down')
+        cut = time.monotonic()
+        time.sleep(2.0)
+        sh('ip', '-n', ns_c, 'link', 'set', veth_c, 'up')
+        world_out, world_err = procs['a'].communicate(timeout=120)
+        assert procs['a'].returncode == 0, world_out[-2000:] + world_err[-3000:]
+        assert time.monotonic() - cut > 2.0
+    finally:
+        for p in procs.values():
+            stop(p)
+    run = read_bag(tmp_path / 'a' / 'bag')
+    finalized = int((tmp_path / 'a' / 'recorder.log').read_text().split(
+        'finalized: ')[1].split()[0])
+    assert sum(run['counts'].values()) == finalized             # the bag lost nothing
+    gaps = run['command_gaps']
+    assert gaps['follower2'][0] > 1.5 and gaps['follower1'][0] < 0.5, gaps
+    # follower 2 stood during the cut (its odometry, the sim's, did not move), the others drove
+    g, t0 = gaps['follower2']
+    t_cut = t0 + run['trajectory']['t'][0]
+    inside = [(t, p) for t, p in odom_track(run, 'follower2') if t_cut + 0.8 < t < t_cut + g]
+    assert inside and max(abs(p[1] - inside[0][1][1]) for _, p in inside) < 0.05
+    ref = [(t, p) for t, p in odom_track(run, 'reference') if t_cut + 0.8 < t < t_cut + g]
+    assert ref[-1][1][1] - ref[0][1][1] > 2.0                        # 5 m/s along +y
+    out, text = make_report(tmp_path / 'a', tmp_path / 'report')
+    assert 'PASS  physical contact' in text
+    assert 'command gaps: follower2: no command reached the recorder for' in text
+    assert run['trajectory']['robots']
+    final = max(v for k, v in compute_final(run).items())
+    assert final < 0.25, final                                       # all rejoined
+
+
+def compute_final(run):
+    from formation_ros.report.metrics import compute_metrics
+    return compute_metrics(run['parameters'], run['trajectory'],
+                           run['events'])['final_formation_error']

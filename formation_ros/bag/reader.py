@@ -98,10 +98,12 @@ def read_bag(path):
 def _read_bag(bag):
     typestore = get_typestore(Stores.ROS2_JAZZY)
     params, events, counts, dropped = None, [], {}, {}
-    odom, modes, origin = {}, {}, 0
+    odom, modes, origin, cmd_times = {}, {}, 0, {}
     with AnyReader([bag], default_typestore=typestore) as reader:
-        for conn, _, raw in reader.messages():
+        for conn, logged, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic.endswith('/cmd_vel'):
+                cmd_times.setdefault(conn.topic.split('/')[1], []).append(logged)
             if conn.topic == ORIGIN_TOPIC:
                 origin = stamp_to_ns(reader.deserialize(raw, conn.msgtype).clock)
             elif conn.topic == SCENARIO_TOPIC:
@@ -143,8 +145,17 @@ def _read_bag(bag):
             seen.add(key)
             unique.append(e)
     unique = since_origin(unique, origin)
+    # each robot's longest silence on cmd_vel as the recorder heard it (a partition, a
+    # dead process): (seconds, from t since the first command of any robot)
+    first = min((ts[0] for ts in cmd_times.values() if ts), default=0)
+    gaps = {}
+    for name, ts in cmd_times.items():
+        ts = sorted(ts)
+        if len(ts) > 1:
+            k = max(range(1, len(ts)), key=lambda i: ts[i] - ts[i - 1])
+            gaps[name] = ((ts[k] - ts[k - 1]) * 1e-9, (ts[k - 1] - first) * 1e-9)
     return {'parameters': params, 'events': [e.as_dict() for e in unique], 'origin_ns': origin,
-            'trajectory': traj, 'counts': counts, 'bag': str(bag),
+            'trajectory': traj, 'counts': counts, 'bag': str(bag), 'command_gaps': gaps,
             'relay_gaps': {n: {'steps': counts.get(f'/{n}/supervision', 0),
                                'steps_missing_a_relay': k} for n, k in dropped.items()}}
 

@@ -120,6 +120,20 @@ def verdict(params, metrics, trajectory, ll_tolerance=1e-3,
     ]
 
 
+def command_gap_check(params, gaps):
+    """What a cut link did: every robot whose commands stopped reaching the recorder for
+    longer than input_timeout (a partition, a process that died): INFO with the numbers,
+    None when there was none."""
+    limit = max(params.get('input_timeout', 0.5), 0.1)
+    long = {n: g for n, g in gaps.items() if g[0] > limit}
+    if not long:
+        return None
+    return ('command gaps', 'INFO', '; '.join(
+        f'{n}: no command reached the recorder for {g:.2f} s from t = {t:.2f} s (longer '
+        f'than input_timeout {limit:g} s: its robot was stopped, not driven blind)'
+        for n, (g, t) in sorted(long.items())))
+
+
 LIMIT_KEYS = ('v_max', 'omega_max', 'accel_max', 'alpha_max')
 
 

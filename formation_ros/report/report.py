@@ -5,7 +5,8 @@ import os
 from pathlib import Path
 
 from . import plots
-from .metrics import LIMIT_KEYS, communication_check, compute_metrics, limits_check, verdict
+from .metrics import (LIMIT_KEYS, command_gap_check, communication_check, compute_metrics,
+                      limits_check, verdict)
 from .table import format_collision_table
 
 
@@ -47,6 +48,9 @@ def make_report(path, out=None):
     name = params.get('scenario', 'run')
     table = format_collision_table(events, f'Collision information ({name}; {run["source"]})')
     checks = verdict(params, run['metrics'], traj)
+    gap = command_gap_check(params, run.get('command_gaps', {}))
+    if gap is not None:
+        checks.append(gap)
     if run.get('relay_gaps'):
         checks.append(communication_check(run, offline_baseline(params)))
     if any(params.get(k, 0) > 0 for k in LIMIT_KEYS):
