@@ -15,7 +15,7 @@ import struct
 from pathlib import Path
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.metadata import parse_qos
@@ -43,8 +43,8 @@ def salvage(mcap_path):
     """[(topic, msgtype, qos list, [(log_time, data)])] of every complete chunk, in file
     order, and whether the file ended cleanly."""
     topics, schemas, channels = {}, {}, {}
-    clean = True
-    with open(mcap_path, 'rb') as f:
+    clean = False               # ended cleanly: its footer was read (a cut may fall between
+    with open(mcap_path, 'rb') as f:    # two records, and the stream then just ends)
         records = StreamReader(f, skip_magic=False, record_size_limit=None).records
         while True:
             try:
@@ -56,7 +56,9 @@ def salvage(mcap_path):
                 # crash point, stop there
                 clean = False
                 break
-            if isinstance(rec, Schema):
+            if isinstance(rec, Footer):
+                clean = True
+            elif isinstance(rec, Schema):
                 schemas[rec.id] = rec
             elif isinstance(rec, Channel):
                 channels[rec.id] = rec
