@@ -160,7 +160,7 @@ def test_safety_markers_draw_the_geometry_of_a_switch():
     poses = {rb.name: tuple(rb.pose) for rb in sc.robots}
     logic = SwitchingLogic(sc)
     logic.update(0.0, poses)
-    yielding = [n for n, asg in logic.modes.items() if asg is not None]
+    yielding = [n for n, assignment in logic.modes.items() if assignment is not None]
     assert len(yielding) == 1
     msg = deserialize_message(safety_markers(0, sc, poses, logic.modes), MarkerArray)
     by = {(m.ns, m.id): m for m in msg.markers}
@@ -180,8 +180,8 @@ def test_safety_markers_draw_the_geometry_of_a_switch():
             assert m.header.frame_id == 'world'
             assert m.action == (Marker.ADD if drawn else Marker.DELETE)
         if drawn:
-            asg = logic.modes[rb.name]
+            assignment = logic.modes[rb.name]
             px = by['target_P_x', i].pose.position
-            assert (px.x, px.y) == pytest.approx(tuple(asg.target))
+            assert (px.x, px.y) == pytest.approx(tuple(assignment.target))
             assert len(by['singular_line', i].points) == 2
             assert len(by['accessible_area', i].points) >= 3

@@ -95,8 +95,8 @@ def heard(name, ns, pose, v=5.0):
     return Heard(name, ns, pose[0], pose[1], pose[2], v, 0.0)
 
 
-def step(pubs, ns, relays, asg=None, me=(10.0, 2.0, 2.4)):
-    pubs['sup'].publish(make_supervision(ns, 'follower2', asg, relays))
+def step(pubs, ns, relays, assignment=None, me=(10.0, 2.0, 2.4)):
+    pubs['sup'].publish(make_supervision(ns, 'follower2', assignment, relays))
     pubs['odom'].publish(make_odometry('follower2', ns, me, 1.0, 0.0))
 
 
@@ -198,10 +198,12 @@ def test_follower_on_the_singular_line_stays_bounded_and_says_so(follower2):
     rt, node, pubs, cmds, events = follower2
     th = -math.pi / 4                        # its point ahead on the line through both leaders
     me = (12.0 - 2.25 * math.cos(th), -12.0 - 2.25 * math.sin(th), th)
-    asg = LLAssignment('follower2', ('reference', 'follower1'), (19.0, 7.5), 1e-6, 'outside',
-                       'fixed', (1.0, 1.0), True, 0.0, 0.0)
+    assignment = LLAssignment(robot='follower2', leaders=('reference', 'follower1'),
+                              l_desired=(19.0, 7.5), t_start=1e-6, case='outside',
+                              design='fixed', target=(1.0, 1.0), target_in_area=True,
+                              theta_a=0.0, theta_b=0.0)
     step(pubs, 1000, [heard('reference', 1000, (0, 0, UP)), heard('follower1', 1000, (6, -6, UP))],
-         asg, me)
+         assignment, me)
     assert rt.spin_until(lambda: len(cmds) == 1)
     v, w = cmds[0].twist.linear.x, cmds[0].twist.angular.z
     sc = load_scenario(OUTSIDE)

@@ -73,16 +73,18 @@ def test_follower_command_equals_the_cores_vr_and_ll_output(follower_graph):
     assert stamp_to_ns(cmds[0].header.stamp) == 1000
     assert (cmds[0].twist.linear.x, cmds[0].twist.angular.z) == (want.v, want.omega)
     # step 2: l-l with the reference and follower 1 as leaders
-    asg = LLAssignment('follower2', ('reference', 'follower1'), (18.1325, 10.0), 2e-6,
-                       'outside', 'fixed', (1.0, 2.0), True, 1.0, 2.0)
-    pubs['sup'].publish(make_supervision(2000, 'follower2', asg,
+    assignment = LLAssignment(robot='follower2', leaders=('reference', 'follower1'),
+                              l_desired=(18.1325, 10.0), t_start=2e-6, case='outside',
+                              design='fixed', target=(1.0, 2.0), target_in_area=True,
+                              theta_a=1.0, theta_b=2.0)
+    pubs['sup'].publish(make_supervision(2000, 'follower2', assignment,
                                          [heard('reference', 2000, ref, 5.0),
                                           heard('follower1', 2000, f1, 5.0)]))
     rt.spin_for(0.2)
     assert len(cmds) == 1                      # waits for its own odometry of the step
     pubs['odom'].publish(odom('follower2', 2000, me, 1.0))
     assert rt.spin_until(lambda: len(cmds) == 2)
-    _, asg_back, _ = parse_mode(make_mode(2000, 'follower2', asg))
+    _, asg_back, _ = parse_mode(make_mode(2000, 'follower2', assignment))
     want = ctrl.command(me_w, (ref_w, 5.0), asg_back, {'reference': (ref_w, 5.0),
                                                       'follower1': (f1_w, 5.0)})
     assert want.mode == 'll'
@@ -179,8 +181,8 @@ def test_switch_event_at_the_step_the_core_predicts(supervisor_graph):
     got = parse_event(fake.events[0])
     assert got.as_dict() == predicted[0].as_dict()
     assert got.t == pytest.approx(2e-3, abs=1e-12) and got.robot == 'follower2'
-    ns, asg, rel = parse_mode(fake.sup['follower2'][2])
-    assert asg.leaders == ('reference', 'follower1')
+    ns, assignment, rel = parse_mode(fake.sup['follower2'][2])
+    assert assignment.leaders == ('reference', 'follower1')
     assert [(h.robot, h.ns) for h in rel] == [('reference', 2_000_000), ('follower1', 2_000_000)]
     # the states relayed are the odometry's, heading read from its quaternion
     h = rel[1]

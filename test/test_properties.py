@@ -66,9 +66,11 @@ def test_ll_command_is_finite_and_bounded(me, l1, l2, v1, v2, l_d, pq, T_r):
 def test_follower_controller_output_is_finite_and_bounded(me, leaders, in_ll):
     from formation_ros.core.switching import LLAssignment
     ctrl = FollowerController(SC, 'follower3')
-    asg = LLAssignment('follower3', ('follower1', 'follower2'), (9.0, 9.5), 0.0, 'inside',
-                       'auto', (0.0, 0.0), True, 0.0, 0.0) if in_ll else None
-    out = ctrl.command(me, (leaders[0], 5.0), asg, {'follower1': (leaders[0], 5.0),
+    assignment = LLAssignment(
+        robot='follower3', leaders=('follower1', 'follower2'), l_desired=(9.0, 9.5),
+        t_start=0.0, case='inside', design='auto', target=(0.0, 0.0), target_in_area=True,
+        theta_a=0.0, theta_b=0.0) if in_ll else None
+    out = ctrl.command(me, (leaders[0], 5.0), assignment, {'follower1': (leaders[0], 5.0),
                                                    'follower2': (leaders[1], 4.0)})
     assert math.isfinite(out.v) and math.isfinite(out.omega)
     assert abs(out.v) <= SC.v_bound and abs(out.omega) <= SC.omega_bound

@@ -80,7 +80,7 @@ class FollowerNode(RobotNode):
         """The step's mode and the states relayed with it (raw CDR DiagnosticArray)."""
         topic = supervision_topic(self.robot)
         try:
-            ns, asg, heard = parse_mode(data)
+            ns, assignment, heard = parse_mode(data)
         except (ValueError, KeyError, IndexError) as exc:
             self.rejects.reject(topic, f'the message ({exc})')
             return
@@ -97,9 +97,9 @@ class FollowerNode(RobotNode):
         if not self.lockstep:
             if self.latest_own is not None:
                 # realtime: act on each supervision with the states it brought
-                self.compute(now, self.latest_own[1][0], asg)
+                self.compute(now, self.latest_own[1][0], assignment)
             return
-        self.supervision[ns] = asg
+        self.supervision[ns] = assignment
         self.try_step(ns)
 
     def on_watchdog(self):
@@ -122,18 +122,18 @@ class FollowerNode(RobotNode):
             return WARN, f'stopped: {self.last_status}', {'input': self.last_status}
         return OK, 'commanding', {'input': 'ok'}
 
-    def compute(self, ns, own_pose, asg):
+    def compute(self, ns, own_pose, assignment):
         """The core's command from what reached this robot; published stamped ``ns``."""
         t = ns_to_time(ns)
         reference = self.hold.get(self.ref, t)
         leaders = None
-        if asg is not None:
+        if assignment is not None:
             leaders = {}
-            for n in asg.leaders:
+            for n in assignment.leaders:
                 st = self.hold.get(n, t)
                 if st is not None:
                     leaders[n] = st
-        out = self.ctrl.command(own_pose, reference, asg, leaders, self.hold, t)
+        out = self.ctrl.command(own_pose, reference, assignment, leaders, self.hold, t)
         self.last_status = out.status
         self.publish_events(ns, self.monitor.update(t, out))
         self.publish_cmd(ns, out.v, out.omega)
@@ -147,12 +147,12 @@ class FollowerNode(RobotNode):
             return
         if ns not in self.own or ns not in self.supervision:
             return
-        asg = self.supervision[ns]
+        assignment = self.supervision[ns]
         own_pose, _ = self.own[ns]
         for buf in (self.own, self.supervision):
             for old in [k for k in buf if k <= ns]:
                 del buf[old]
-        out = self.compute(ns, own_pose, asg)
+        out = self.compute(ns, own_pose, assignment)
         self.done = (ns, (out.v, out.omega))
 
 

@@ -39,14 +39,14 @@ def safety_markers(ns, sc, poses, modes):
         out.append(_marker(i, 'body_D', Marker.LINE_STRIP, rgb, points=_ring(x, y, sc.D)))
         out.append(_marker(i, 'clearance_D_plus_d', Marker.LINE_STRIP, rgb, 0.5, 0.04,
                            points=_ring(x, y, sc.D + sc.d)))
-        asg = modes.get(rb.name)
+        assignment = modes.get(rb.name)
         for kind, ids in (('singular_line', Marker.LINE_LIST), ('target_P_x', Marker.SPHERE),
                           ('accessible_area', Marker.LINE_STRIP)):
             width = 0.6 if kind == 'target_P_x' else 0.06
-            if asg is None:
+            if assignment is None:
                 out.append(_marker(i, kind, ids, rgb, 0.8, width, action=Marker.DELETE))
             elif kind == 'singular_line':
-                a, b = poses[asg.leaders[0]], poses[asg.leaders[1]]
+                a, b = poses[assignment.leaders[0]], poses[assignment.leaders[1]]
                 dx, dy = b[0] - a[0], b[1] - a[1]
                 norm = math.hypot(dx, dy) or 1.0
                 ext = 2.0 * sc.R_bar / norm
@@ -54,10 +54,11 @@ def safety_markers(ns, sc, poses, modes):
                     (float(a[0] - ext * dx), float(a[1] - ext * dy), 0.0),
                     (float(b[0] + ext * dx), float(b[1] + ext * dy), 0.0))))
             elif kind == 'target_P_x':
-                px, py = map(float, asg.target)
+                px, py = map(float, assignment.target)
                 out.append(_marker(i, kind, ids, rgb, 0.8, width, position=(px, py, 0.0)))
             else:
-                poly = accessible_area_polygon(ref, poses[asg.leaders[0]], poses[asg.leaders[1]],
+                lead_a, lead_b = assignment.leaders
+                poly = accessible_area_polygon(ref, poses[lead_a], poses[lead_b],
                                                point_ahead(poses[rb.name], sc.D), sc.R_bar)
                 out.append(_marker(i, kind, ids, rgb, 0.8, width,
                                    points=tuple((float(px), float(py), 0.0) for px, py in poly)))

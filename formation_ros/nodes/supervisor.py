@@ -218,9 +218,9 @@ class SupervisorNode(Node):
         sent = []
         drop = self.cfg['relay_drop_rate']
         for n in self.followers:
-            asg = self.logic.modes[n]
+            assignment = self.logic.modes[n]
             heard, dropped = [], []
-            needed = heard_robots(self.ref, asg)
+            needed = heard_robots(self.ref, assignment)
             for other in (self.everyone[n] if self.hears_all else needed):
                 if robot_distance(poses[n], poses[other]) > sc.R_bar or \
                         delayed[other] is None or \
@@ -230,7 +230,8 @@ class SupervisorNode(Node):
                 else:
                     heard.append(delayed[other])
             self.dropped_relays += len(dropped)
-            sent.append((self.supervision_pub[n], make_supervision(ns, n, asg, heard, dropped)))
+            sent.append((self.supervision_pub[n],
+                         make_supervision(ns, n, assignment, heard, dropped)))
         if self.in_process_odometry and self.sc.mode == 'lockstep':
             self.held = dict(zip(self.followers, sent))
         else:

@@ -107,8 +107,8 @@ def _phase_fields(v):
                 T_r=float(v.get('T_r', 'nan')))        # bags before the lookahead: none
 
 
-def _assignment_values(asg):
-    return _phase_values(asg) + _pairs(t_start=float(asg.t_start))
+def _assignment_values(assignment):
+    return _phase_values(assignment) + _pairs(t_start=float(assignment.t_start))
 
 
 class Heard(typing.NamedTuple):
@@ -198,15 +198,15 @@ _MODES = {}         # a mode status -> its LLAssignment: it repeats every step o
 def _assignment(st):
     if st.message != 'll':
         return None
-    asg = _MODES.get(st)
-    if asg is None:
+    assignment = _MODES.get(st)
+    if assignment is None:
         vals = dict(st.values)
-        asg = LLAssignment(robot=st.name, t_start=float(vals['t_start']),
+        assignment = LLAssignment(robot=st.name, t_start=float(vals['t_start']),
                            **_phase_fields(vals))
         if len(_MODES) > 256:
             _MODES.clear()
-        _MODES[st] = asg
-    return asg
+        _MODES[st] = assignment
+    return assignment
 
 
 def parse_mode(msg):
