@@ -142,7 +142,7 @@ def test_world_sends_each_follower_its_supervision_right_after_its_odometry():
 
         def logged(obj, attr, what):
             call = getattr(obj, attr)
-            setattr(obj, attr, lambda *a: (order.append(what), call(*a)))
+            setattr(obj, attr, lambda *a, **k: (order.append(what), call(*a, **k)))
         for n, pub in g.sim.odom_pub.items():
             logged(pub, 'publish', f'/{n}/odom')
         for n, pub in g.supervisor.supervision_pub.items():

@@ -157,7 +157,7 @@ class SupervisorNode(Node):
         for old in [k for k in self.inbox if k <= d.ns]:
             del self.inbox[old]
         self.last_step_wall = time.monotonic()
-        self.step(d.ns, tick)
+        self.step(d.ns, tick, from_tick=True)
 
     def on_timer(self):
         """Realtime fallback: no complete tick for 1.5 periods -> a step with the newest
@@ -191,11 +191,16 @@ class SupervisorNode(Node):
             return
         self.inbox.setdefault(ns, {})[name] = msg
         if len(self.inbox[ns]) == len(self.names):
-            self.step(ns, self.inbox.pop(ns))
+            self.step(ns, self.inbox.pop(ns), from_tick=True)
             for old in [k for k in self.inbox if k <= ns]:
                 del self.inbox[old]
 
-    def step(self, ns, msgs):
+    def step(self, ns, msgs, from_tick=False):
+        """One supervision step on the odometry ``msgs`` of stamp ``ns``. ``from_tick``: the
+        step is one sim tick's (lockstep, or realtime on arrival); in the world process its
+        supervisions are then held until the sim has published each follower's odometry
+        (release_supervision), so a follower finds its own odometry of the tick when its
+        supervision comes."""
         sc = self.sc
         t = ns_to_time(ns)
         heard = {n: heard_from(d) for n, d in msgs.items()}
@@ -232,7 +237,7 @@ class SupervisorNode(Node):
             self.dropped_relays += len(dropped)
             sent.append((self.supervision_pub[n],
                          make_supervision(ns, n, assignment, heard, dropped)))
-        if self.in_process_odometry and self.sc.mode == 'lockstep':
+        if self.in_process_odometry and from_tick:
             self.held = dict(zip(self.followers, sent))
         else:
             for pub, out in sent:
