@@ -60,7 +60,7 @@ def test_the_qp_is_quadprogs():
         u0 = np.array([v, L_P * w])
         at = (projected_point(poses[n], L_P), (speeds[n] * c, speeds[n] * s), c, s)
         held = [[q[0], q[1], q[2], sp] for q, sp in zip(poses, speeds)]
-        rows = [_row(k, n, at, 0, held, GAINS, box)
+        rows = [_row(k, at, 0, held, GAINS, box)
                 for k in range(5 + 1 + BOX_ROWS) if k != n]
         A = np.array([r[:2] for r in rows])
         b = np.array([r[2] for r in rows])

@@ -47,8 +47,8 @@ def projected_point(pose, l_p):
 
 
 @jitable
-def _row(k, n, at, ref, held, gains, box):
-    """Constraint k of follower n, (a_1, a_2, b) of a . u >= b with u = (v, l_p omega):
+def _row(k, at, ref, held, gains, box):
+    """Constraint k of a follower, (a_1, a_2, b) of a . u >= b with u = (v, l_p omega):
     k < len(held) the barrier of robot k, len(held) the range, then the box's BOX_ROWS.
     ``at`` = (its point, its heard point velocity, cos theta, sin theta); ``gains`` = (D,
     R_bar, margin, gamma, l_p); ``box`` = (v_lo, v_hi, omega_lo, omega_hi)."""
@@ -90,23 +90,23 @@ def _broken(u, row):
 
 
 @jitable
-def _meets(u, mask, n, at, ref, held, gains, box):
+def _meets(u, mask, at, ref, held, gains, box):
     """Does u meet every constraint of ``mask``?"""
     for k in range(len(held) + 1 + BOX_ROWS):
-        if (mask >> k) & 1 and _broken(u, _row(k, n, at, ref, held, gains, box)):
+        if (mask >> k) & 1 and _broken(u, _row(k, at, ref, held, gains, box)):
             return False
     return True
 
 
 @jitable
-def _solve(u0, mask, n, at, ref, held, gains, box):
+def _solve(u0, mask, at, ref, held, gains, box):
     """The QP over the constraints of ``mask``: (found, u)."""
     best, bu, found = math.inf, (0.0, 0.0), False
     K = len(held) + 1 + BOX_ROWS
     for k in range(K):
         if not (mask >> k) & 1:
             continue
-        a = _row(k, n, at, ref, held, gains, box)
+        a = _row(k, at, ref, held, gains, box)
         aa = a[0] * a[0] + a[1] * a[1]
         if aa == 0.0:
             continue
@@ -114,18 +114,18 @@ def _solve(u0, mask, n, at, ref, held, gains, box):
         if s > 0.0:                 # the projection on constraint k's line
             u = (u0[0] + s * a[0], u0[1] + s * a[1])
             cost = norm2(u[0] - u0[0], u[1] - u0[1])
-            if cost < best and _meets(u, mask, n, at, ref, held, gains, box):
+            if cost < best and _meets(u, mask, at, ref, held, gains, box):
                 best, bu, found = cost, u, True
         for j in range(k + 1, K):   # the crossing of the lines of k and j
             if not (mask >> j) & 1:
                 continue
-            c = _row(j, n, at, ref, held, gains, box)
+            c = _row(j, at, ref, held, gains, box)
             det = a[0] * c[1] - a[1] * c[0]
             if abs(det) < 1e-12 * (1.0 + aa):
                 continue
             u = ((a[2] * c[1] - a[1] * c[2]) / det, (a[0] * c[2] - a[2] * c[0]) / det)
             cost = norm2(u[0] - u0[0], u[1] - u0[1])
-            if cost < best and _meets(u, mask, n, at, ref, held, gains, box):
+            if cost < best and _meets(u, mask, at, ref, held, gains, box):
                 best, bu, found = cost, u, True
     return found, bu
 
@@ -165,19 +165,19 @@ def cbf_filter(v, w, n, own, own_v, ref, held_t, held, now, timeout, gains, box)
         heard |= 1 << k
     mask = 0
     for k in range(R + 1 + BOX_ROWS):
-        if (heard >> k) & 1 and _broken(u0, _row(k, n, at, ref, held, gains, box)):
+        if (heard >> k) & 1 and _broken(u0, _row(k, at, ref, held, gains, box)):
             mask |= 1 << k
     if mask == 0:
         return v, w, -1, QP_NOMINAL
     for _ in range(R + 2 + BOX_ROWS):
         by = _first_barrier(mask, R, ref)
-        found, u = _solve(u0, mask, n, at, ref, held, gains, box)
+        found, u = _solve(u0, mask, at, ref, held, gains, box)
         if not found:
             return 0.0, 0.0, by, QP_INFEASIBLE
         more = 0
         for k in range(R + 1 + BOX_ROWS):
             if (heard >> k) & 1 and not (mask >> k) & 1 and _broken(
-                    u, _row(k, n, at, ref, held, gains, box)):
+                    u, _row(k, at, ref, held, gains, box)):
                 more |= 1 << k
         if more == 0:
             if by < 0:      # the box alone: the clip that saturation and the limits make

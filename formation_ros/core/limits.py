@@ -1,32 +1,16 @@
 """Actuator limits, as a mobile base's controller applies them (ros2_control's
 diff_drive_controller: velocity, then acceleration limits). A limit <= 0 is off."""
 
+import math
+
 from .jit import jitable
-
-
-@jitable(inline=True)
-def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_max=0.0):
-    """(v, omega) within |v| <= v_max, |omega| <= omega_max and, from the previous command,
-    |dv/dt| <= accel_max, |domega/dt| <= alpha_max; returns ((v, omega), limited)."""
-    v, w = u
-    v0, w0 = v, w
-    if v_max > 0:
-        v = max(-v_max, min(v_max, v))
-    if omega_max > 0:
-        w = max(-omega_max, min(omega_max, w))
-    if accel_max > 0:
-        step = accel_max * dt
-        v = max(u_prev[0] - step, min(u_prev[0] + step, v))
-    if alpha_max > 0:
-        step = alpha_max * dt
-        w = max(u_prev[1] - step, min(u_prev[1] + step, w))
-    return (v, w), (v != v0 or w != w0)
 
 
 @jitable(inline=True)
 def command_box(u_prev, dt, bounds, limits):
     """(v_lo, v_hi, omega_lo, omega_hi): the commands that saturation at ``bounds`` =
-    (v_bound, omega_bound) and then limit_command (``limits``) leave as they are."""
+    (v_bound, omega_bound) and then the actuator limits (``limits``: v_max, omega_max, and
+    from the previous command accel_max, alpha_max; a limit <= 0 is off) leave as they are."""
     v_lo, v_hi, w_lo, w_hi = -bounds[0], bounds[0], -bounds[1], bounds[1]
     if limits[0] > 0:
         v_lo, v_hi = max(v_lo, -limits[0]), min(v_hi, limits[0])
@@ -37,6 +21,18 @@ def command_box(u_prev, dt, bounds, limits):
     if limits[3] > 0:
         w_lo, w_hi = max(w_lo, u_prev[1] - limits[3] * dt), min(w_hi, u_prev[1] + limits[3] * dt)
     return (v_lo, v_hi, w_lo, w_hi)
+
+
+@jitable(inline=True)
+def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_max=0.0):
+    """(v, omega) within |v| <= v_max, |omega| <= omega_max and, from the previous command,
+    |dv/dt| <= accel_max, |domega/dt| <= alpha_max; returns ((v, omega), limited). (The
+    previous command met the speed limits, so the clip to command_box is the velocity
+    clip followed by the acceleration clip, diff_drive_controller's order.)"""
+    v_lo, v_hi, w_lo, w_hi = command_box(u_prev, dt, (math.inf, math.inf),
+                                         (v_max, omega_max, accel_max, alpha_max))
+    v, w = max(v_lo, min(v_hi, u[0])), max(w_lo, min(w_hi, u[1]))
+    return (v, w), (v != u[0] or w != u[1])
 
 
 @jitable(inline=True)

@@ -435,8 +435,6 @@ def _values(flat):
         _bounded(key, prm, val[key])
 
     names = val['robots']
-    if len(names) < 2:
-        raise ScenarioError(f'robots: need the reference and at least one follower, got {names}')
     if len(set(names)) != len(names):
         raise ScenarioError(f'robots: names must be unique, got {names}')
     for n in names:

@@ -25,10 +25,9 @@ from .hold import hold_fresh, hold_put
 from .jit import jitable
 from .kinematics import wire_heading
 from .lookahead import LOOK_SIZE
-from .metrics import (N_FILTER_STOP, N_FILTERED, N_LIMITED, N_NO_LINK, N_REJECTED,
-                      N_SATURATED, N_SINGULAR, DEADLOCK_WINDOW, F_EARLIER, effort_update,
-                      final_formation_errors,
-                      metrics_update, settle_update)
+from .metrics import (DEADLOCK_WINDOW, F_EARLIER, N_FILTER_STOP, N_FILTERED, N_LIMITED,
+                      N_NO_LINK, N_REJECTED, N_SATURATED, N_SINGULAR, effort_update,
+                      final_formation_errors, metrics_update, settle_update)
 from .reference import reference_command
 from .robot_model import model_step
 from .switching import LL, S_LD0, S_LD1, S_T0, S_TR, switching_update
