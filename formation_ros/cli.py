@@ -26,6 +26,13 @@ def _scenario(args):
     return load_scenario(resolve_config(args.config), _overrides(args))
 
 
+def _graph_scenario(args):
+    """The scenario of a node graph's command line: the nodes' own parameters among the
+    overrides are theirs (node_params.scenario_overrides)."""
+    from .nodes.node_params import scenario_overrides
+    return load_scenario(resolve_config(args.config), scenario_overrides(_overrides(args)))
+
+
 def cmd_run(args):
     sc = _scenario(args)
     t0 = time.perf_counter()
@@ -77,9 +84,7 @@ def cmd_robots(args):
     """Robot names of a scenario (with its overrides, checked), the reference first; with
     --describe a second line saying what runs: for the shell scripts. The nodes' own
     parameters among the overrides (node_params) are theirs, not the scenario's."""
-    from .nodes.node_params import ALL
-    sc = load_scenario(resolve_config(args.config),
-                       [(k, v) for k, v in _overrides(args) if k not in ALL])
+    sc = _graph_scenario(args)
     print(' '.join(rb.name for rb in sc.robots))
     if args.describe:
         step = (f'lockstep, dt = {sc.dt:g} s' if sc.mode == 'lockstep' else
@@ -91,15 +96,13 @@ def cmd_robots(args):
 def cmd_processes(args):
     """The graph's processes (topology.py), a line each: label, executable, namespace ('-'
     for none), use_sim_time, then the process's own -p arguments: for the shell scripts."""
-    from .nodes.node_params import ALL
-    from .topology import graph_processes, select
-    sc = load_scenario(resolve_config(args.config),
-                       [(k, v) for k, v in _overrides(args) if k not in ALL])
+    from .topology import graph_processes, ros_argument, select
+    sc = _graph_scenario(args)
     procs = select(graph_processes([rb.name for rb in sc.robots], sc.mode == 'lockstep',
                                    args.layout, args.record, args.live), args.only)
     for p in procs:
         print(' '.join([p.label, p.exe, p.namespace or '-', str(p.sim_time).lower(),
-                        *p.params]))
+                        *(ros_argument(k, v) for k, v in p.params)]))
     return 0
 
 

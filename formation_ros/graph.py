@@ -26,8 +26,7 @@ def ros_args(params_file, overrides=()):
 def process_nodes(process, context, record=None):
     """The nodes of one process of the topology (topology.Process), bound to ``context``."""
     st = [Parameter('use_sim_time', value=process.sim_time)]
-    own = [Parameter(k, value=v == 'true' if v in ('true', 'false') else v)
-           for k, v in (a.split(':=', 1) for a in process.params)]
+    own = [Parameter(k, value=v) for k, v in process.params]
     ns = {'namespace': process.namespace} if process.namespace else {}
     if process.exe == 'world':
         return make_world(context=context, sim_overrides=own)
@@ -63,9 +62,9 @@ class Graph:
     def __init__(self, params_file, overrides=(), domain_id=None, record=None,
                  executor='events', world=False):
         from .core.scenario import load_scenario, ros_yaml
-        from .nodes.node_params import ALL
-        self.sc = load_scenario(params_file, [(k, ros_yaml(str(v))) for k, v in overrides
-                                              if k not in ALL])
+        from .nodes.node_params import scenario_overrides
+        self.sc = load_scenario(params_file, scenario_overrides(
+            (k, ros_yaml(str(v))) for k, v in overrides))
         self.ctx = rclpy.Context()
         kwargs = {} if domain_id is None else {'domain_id': domain_id}
         rclpy.init(args=ros_args(params_file, overrides), context=self.ctx, **kwargs)

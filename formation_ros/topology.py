@@ -19,7 +19,7 @@ class Process:
     """One process of the graph. ``label``: its log's name and its name for --only;
     ``exe``: what `ros2 run formation_ros <exe>` starts (formation-<exe> from pip);
     ``namespace``: '' or '/<robot>'; ``sim_time``: its nodes run on the sim's clock (lockstep,
-    all but the sim); ``params``: its own `-p name:=value`s."""
+    all but the sim); ``params``: its own parameters, ((name, value), ...)."""
 
     label: str
     exe: str
@@ -43,10 +43,15 @@ def graph_processes(robots: list[str], lockstep: bool = True, layout: str = 'rob
     for i, name in enumerate(robots):
         out.append(Process(name, 'reference' if i == 0 else 'follower', f'/{name}',
                            sim_time=lockstep))
-    wait = ('wait_for_recorder:=true',) if record else ()
+    wait = (('wait_for_recorder', True),) if record else ()
     out.append(Process('sim', 'sim', params=wait) if layout == 'nodes' else
                Process('world', 'world', params=wait))
     return out
+
+
+def ros_argument(name, value):
+    """``name:=value`` as `-p` takes it (booleans in YAML's spelling)."""
+    return f'{name}:={str(value).lower() if isinstance(value, bool) else value}'
 
 
 def select(processes: list[Process], only: str | None) -> list[Process]:

@@ -68,7 +68,6 @@ sets=(--set "dt=$dt" --set "mode=$mode")
 [ -n "$duration" ] && sets+=(--set "duration=$duration")
 for ((i = 1; i < ${#extra[@]}; i += 2)); do sets+=(--set "${extra[$i]/:=/=}"); done
 described="$(formation robots "$config" "${sets[@]}" --describe)" || exit 2
-robots=($(head -n 1 <<<"$described"))
 what="$(tail -n 1 <<<"$described")"
 name="$(basename "${config%.*}")"
 out="${out:-$ROOT/runs/$name-$(date +%Y%m%d-%H%M%S)}"

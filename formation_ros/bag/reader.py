@@ -14,10 +14,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from ..core.kinematics import quaternion_to_yaw
 from ..core.scenario import flatten
-from ..wire.messages import since_origin
-from ..wire.topics import EVENTS_TOPIC, ORIGIN_TOPIC
-from ..wire.messages import parse_event, stamp_to_ns
-from ..wire.topics import SCENARIO_TOPIC
+from ..wire.messages import parse_event, since_origin, stamp_to_ns
+from ..wire.topics import EVENTS_TOPIC, ORIGIN_TOPIC, SCENARIO_TOPIC
 
 
 def find_bag(path):

@@ -9,8 +9,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ..wire import qos
-from ..wire.topics import EVENTS_TOPIC, ORIGIN_TOPIC
 from ..wire.messages import parse_event, since_origin, stamp_to_ns
+from ..wire.topics import EVENTS_TOPIC, ORIGIN_TOPIC
 
 
 class EventListener(Node):

@@ -19,14 +19,14 @@ from ..core.follower import (ControllerMonitor, FollowerCommand, FollowerControl
                              InputHold)
 from ..core.scenario import ScenarioError
 from ..core.timebase import ns_to_time
-from . import node_params
 from ..wire import qos
-from .health import OK, WARN, Health
+from ..wire.messages import (decoded, heard_problem, make_event, odometry_problem,
+                             odometry_state, parse_mode)
 from ..wire.topics import odom_topic, supervision_topic
+from . import node_params
 from .common import run_node
+from .health import OK, WARN
 from .robot import RobotNode
-from ..wire.messages import (RejectCounter, heard_problem, make_event, odometry_problem,
-                   odometry_state, parse_mode)
 
 OWN = node_params.FOLLOWER
 
@@ -43,9 +43,7 @@ class FollowerNode(RobotNode):
         self.monitor = ControllerMonitor(self.robot, [rb.name for rb in sc.robots])
         self.hold = InputHold(sc.input_timeout, [rb.name for rb in sc.robots])
         self.ref = sc.reference.name
-        self.rejects = RejectCounter(self)
         self.last_status = 'ok'      # the last command's input status (health)
-        self.health = Health(self, self.check_health, lambda: {'rejected': self.rejects.total})
         self.own = {}               # lockstep: stamp -> own state
         self.supervision = {}       # lockstep: stamp -> assignment (None: VR)
         self.latest_own = None
@@ -79,11 +77,10 @@ class FollowerNode(RobotNode):
     def on_supervision(self, data):
         """The step's mode and the states relayed with it (raw CDR DiagnosticArray)."""
         topic = supervision_topic(self.robot)
-        try:
-            ns, assignment, heard = parse_mode(data)
-        except (ValueError, KeyError, IndexError) as exc:
-            self.rejects.reject(topic, f'the message ({exc})')
+        parsed = decoded(self.rejects, topic, parse_mode, data)
+        if parsed is None:
             return
+        ns, assignment, heard = parsed
         now = self.now_ns()
         self.last_supervision = now
         for h in heard:

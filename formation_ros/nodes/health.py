@@ -4,15 +4,16 @@ rqt_robot_monitor and Foxglove's diagnostics panel read it): one DiagnosticStatu
 it as key-values. The counters are the node's own (its rejects, its stale inputs, the sim's
 waits and re-published steps); a report says what changed over its last period."""
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 
 from ..wire import qos
+from ..wire.cdr import Status
+from ..wire.messages import ERROR, OK, WARN, diagnostic_array  # noqa: F401 (the levels)
 from ..wire.topics import DIAGNOSTICS_TOPIC
 from .common import wall_clock
 
 PERIOD = 1.0                # wall seconds between reports
 REJECTS_ERROR = 10          # rejected messages in a period from which the node is in ERROR
-OK, WARN, ERROR = 0, 1, 2     # DiagnosticStatus.OK, WARN, ERROR (a byte each)
 
 
 class Health:
@@ -39,14 +40,10 @@ class Health:
             level, message = max(level, ERROR), f'{rejected} messages rejected in {PERIOD:g} s'
         elif rejected > 0 and level == OK:
             level, message = WARN, f'{rejected} messages rejected in {PERIOD:g} s'
-        kv = {**values, **{k: now[k] for k in now}, **{f'{k} (last {PERIOD:g} s)': v
-                                                      for k, v in delta.items()}}
-        return DiagnosticStatus(level=bytes([level]), name=self.name, message=message,
-                                hardware_id=self.node.get_name(),
-                                values=[KeyValue(key=k, value=str(v)) for k, v in kv.items()])
+        values = {**values, **now, **{f'{k} (last {PERIOD:g} s)': v for k, v in delta.items()}}
+        return Status(level, self.name, message, self.node.get_name(),
+                      tuple((k, str(v)) for k, v in values.items()))
 
     def report(self):
-        msg = DiagnosticArray()
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.status = [self.status()]
-        self.pub.publish(msg)
+        self.pub.publish(diagnostic_array(self.node.get_clock().now().nanoseconds,
+                                          [self.status()]))

@@ -74,3 +74,8 @@ LIVE = {
 
 ALL = {k for spec in (ROBOT, SIM, SUPERVISOR, FOLLOWER, REFERENCE, RECORDER, LIVE)
        for k in spec}
+
+
+def scenario_overrides(overrides):
+    """The (name, value) pairs of ``overrides`` that are the scenario's, not a node's own."""
+    return [(k, v) for k, v in overrides if k not in ALL]

@@ -84,12 +84,12 @@ def declare_own(node, spec):
     for name, (default, text) in spec.items():
         if name not in given:
             node.declare_parameter(name, default, ParameterDescriptor(description=text))
-        out[name] = node.get_parameter(name).value
-        if isinstance(default, bool) != isinstance(out[name], bool) or (
-                isinstance(default, (int, float)) and not isinstance(out[name], (int, float))) \
-                or (isinstance(default, str) and not isinstance(out[name], str)):
-            raise ScenarioError(f'{name}: expected {type(default).__name__}, got '
-                                f'{out[name]!r}')
-        if isinstance(default, float) and not isinstance(out[name], bool):
-            out[name] = float(out[name])
+        value = node.get_parameter(name).value
+        if isinstance(default, (bool, str)):
+            ok = type(value) is type(default)
+        else:                       # a number: an integer given for a double is fine
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not ok:
+            raise ScenarioError(f'{name}: expected {type(default).__name__}, got {value!r}')
+        out[name] = float(value) if isinstance(default, float) else value
     return out

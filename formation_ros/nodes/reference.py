@@ -7,13 +7,13 @@ from ..core.kinematics import finite_command
 from ..core.limits import actuator_limits, apply_limits
 from ..core.reference import reference_command
 from ..core.scenario import ScenarioError
-from . import node_params
 from ..wire import qos
-from .health import OK, Health
+from ..wire.messages import odometry_problem
 from ..wire.topics import odom_topic
+from . import node_params
 from .common import run_node
+from .health import OK
 from .robot import RobotNode
-from ..wire.messages import RejectCounter, odometry_problem
 
 OWN = node_params.REFERENCE
 
@@ -29,9 +29,6 @@ class ReferenceNode(RobotNode):
         self.t0 = None
         self.teleop = None
         self.last_odom = None
-        self.rejects = RejectCounter(self)
-        self.health = Health(self, lambda: (OK, 'driving its path', {}),
-                             lambda: {'rejected': self.rejects.total})
         self.previous = (0.0, 0.0)
         if self.sc.mode == 'realtime':
             self.create_timer(1.0 / self.sc.rate, self.on_timer)
@@ -46,6 +43,9 @@ class ReferenceNode(RobotNode):
                                    throttle_duration_sec=1.0)
             return
         self.teleop = (self.get_clock().now().nanoseconds, u)
+
+    def check_health(self):
+        return OK, 'driving its path', {}
 
     def on_odom(self, msg):
         """Lockstep: one command per odometry message, stamped like it."""

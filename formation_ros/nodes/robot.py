@@ -5,13 +5,14 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from ..core.scenario import ScenarioError
-from . import node_params
 from ..wire import qos
-from ..wire.topics import odom_topic
-from .common import NODE_OPTIONS
-from .params import declare_own, declare_scenario
 from ..wire.cdr import TwistStampedWriter, decode
-from ..wire.messages import decoded
+from ..wire.messages import RejectCounter, decoded
+from ..wire.topics import odom_topic
+from . import node_params
+from .common import NODE_OPTIONS
+from .health import OK, Health
+from .params import declare_own, declare_scenario
 
 ROBOT_OWN = node_params.ROBOT
 
@@ -29,6 +30,8 @@ class RobotNode(Node):
             raise ScenarioError(f'robot: {name!r} is not one of the scenario robots {names}')
         self.robot = name
         self.finished = False
+        self.rejects = RejectCounter(self)      # its inputs' rejects, by topic
+        self.health = Health(self, self.check_health, lambda: {'rejected': self.rejects.total})
         self.stamped = self.cfg['enable_stamped_cmd_vel']
         self.cmd_writer = TwistStampedWriter(self.robot)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist,
@@ -50,6 +53,10 @@ class RobotNode(Node):
         msg.linear.x = float(v)
         msg.angular.z = float(omega)
         self.cmd_pub.publish(msg)
+
+    def check_health(self):
+        """(level, message, values) of the node now (nodes/health.py)."""
+        return OK, 'running', {}
 
     def on_odom(self, msg):
         raise NotImplementedError

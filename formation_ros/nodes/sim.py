@@ -12,7 +12,6 @@ during the last step; a command_delay holds each command that long). Modes:
 """
 
 import collections
-import random
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
@@ -24,18 +23,19 @@ from std_msgs.msg import Bool
 
 from ..core.disturbance import delayed_command, observed_pose
 from ..core.limits import actuator_limits
-from ..core.scenario import ScenarioError
 from ..core.robot_model import MODELS, heading_trig, model_step
-from ..core.validation import bad_twist_field
+from ..core.scenario import ScenarioError
 from ..core.timebase import step_nanoseconds
-from . import node_params
+from ..core.validation import bad_twist_field
 from ..wire import qos
-from .health import ERROR, OK, WARN, Health
-from .common import NODE_OPTIONS, run_node, wall_clock
-from .params import declare_own, declare_scenario
 from ..wire.cdr import OdometryWriter, decode_twist, decode_twist_stamped
-from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
 from ..wire.messages import DECODE_ERRORS, RejectCounter, set_stamp
+from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
+from . import node_params
+from .common import NODE_OPTIONS, run_node, wall_clock
+from .faults import InjectedLoss, injected_delay
+from .health import ERROR, OK, WARN, Health
+from .params import declare_own, declare_scenario
 
 OWN = node_params.SIM
 PROGRESS_PERIOD = 1.0       # wall seconds between the lockstep sim's progress lines
@@ -69,14 +69,12 @@ class SimNode(Node):
         self.exit_code = 0
         self.rejects = RejectCounter(self)
         # injected faults on the command path (the link from the robots): drops and a delay
-        if not 0.0 <= self.cfg['cmd_drop_rate'] < 1.0:
-            raise ScenarioError(f"cmd_drop_rate: must be in [0, 1), got "
-                                f"{self.cfg['cmd_drop_rate']}")
-        if self.cfg['cmd_delay'] < 0.0 or (self.cfg['cmd_delay'] > 0.0 and self.lockstep):
-            raise ScenarioError(f"cmd_delay: must be >= 0, and 0 in lockstep (there the "
-                                f"core's command_delay holds commands), got "
-                                f"{self.cfg['cmd_delay']}")
-        self.fault_rng = random.Random(self.cfg['fault_seed'])
+        self.cmd_loss = InjectedLoss('cmd_drop_rate', self.cfg['cmd_drop_rate'],
+                                     self.cfg['fault_seed'])
+        self.cmd_delay = injected_delay('cmd_delay', self.cfg['cmd_delay'])
+        if self.cmd_delay > 0.0 and self.lockstep:
+            raise ScenarioError(f"cmd_delay: must be 0 in lockstep (there the core's "
+                                f"command_delay holds commands), got {self.cmd_delay}")
         self.dropped_cmds = 0
         self.cmd_queue = {n: collections.deque() for n in self.names}  # (due ns, (v, w))
         self.missing = 0
@@ -130,8 +128,7 @@ class SimNode(Node):
         if u is None:                   # unreadable: nothing to match a step with
             self.rejects.reject(cmd_vel_topic(name), field)
             return
-        if self.cfg['cmd_drop_rate'] > 0 and \
-                self.fault_rng.random() < self.cfg['cmd_drop_rate']:
+        if self.cmd_loss.drops():
             self.dropped_cmds += 1          # an injected loss: as if it never came
             return
         if field is not None:
@@ -156,8 +153,8 @@ class SimNode(Node):
                     self.advance()
         else:
             now = self.get_clock().now().nanoseconds
-            if self.cfg['cmd_delay'] > 0.0:
-                self.cmd_queue[name].append((now + int(self.cfg['cmd_delay'] * 1e9), u))
+            if self.cmd_delay > 0.0:
+                self.cmd_queue[name].append((now + int(self.cmd_delay * 1e9), u))
             else:
                 self.latest[name] = (now, u)
 

@@ -13,7 +13,6 @@ costs more than anything else the supervisor does in a step (docs/performance.md
 """
 
 import collections
-import random
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -26,17 +25,18 @@ from ..core.collision import heard_robots, pair_distance_list, robot_distance, r
 from ..core.scenario import ScenarioError
 from ..core.switching import SwitchingLogic
 from ..core.timebase import ns_to_time
-from . import node_params
 from ..wire import qos
-from .health import OK, Health
-from .common import NODE_OPTIONS, run_node, wall_clock
-from .markers import distances_message, safety_markers
 from ..wire.cdr import decode
-from .params import declare_own, declare_scenario
+from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, make_links,
+                             make_mode, make_supervision, odometry_problem)
 from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_TOPIC,
                            mode_topic, odom_topic, supervision_topic)
-from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, make_links, make_mode,
-                   make_supervision, odometry_problem)
+from . import node_params
+from .common import NODE_OPTIONS, run_node, wall_clock
+from .faults import InjectedLoss, injected_delay
+from .health import OK, Health
+from .markers import distances_message, safety_markers
+from .params import declare_own, declare_scenario
 
 
 OWN = node_params.SUPERVISOR
@@ -82,12 +82,9 @@ class SupervisorNode(Node):
         self.marker_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.LATCHED)
         self.distance_pub = self.create_publisher(Float64MultiArray, DISTANCES_TOPIC, qos.STREAM)
         self.cfg = declare_own(self, OWN)
-        if not 0.0 <= self.cfg['relay_drop_rate'] < 1.0:
-            raise ScenarioError(f"relay_drop_rate: must be in [0, 1), got "
-                                f"{self.cfg['relay_drop_rate']}")
-        if self.cfg['relay_delay'] < 0.0:
-            raise ScenarioError(f"relay_delay: must be >= 0, got {self.cfg['relay_delay']}")
-        self.rng = random.Random(self.cfg['fault_seed'])
+        self.relay_loss = InjectedLoss('relay_drop_rate', self.cfg['relay_drop_rate'],
+                                       self.cfg['fault_seed'])
+        self.relay_delay = injected_delay('relay_delay', self.cfg['relay_delay'])
         if self.cfg['realtime_supervision'] not in ('on_arrival', 'timer'):
             raise ScenarioError("realtime_supervision: expected 'on_arrival' or 'timer', got "
                                 f"{self.cfg['realtime_supervision']!r}")
@@ -148,14 +145,9 @@ class SupervisorNode(Node):
         self.latest[good.robot] = good
         if good is not d or not self.on_arrival:    # a stand-in belongs to no tick
             return
-        tick = self.inbox.setdefault(d.ns, {})
-        tick[d.robot] = d
-        if len(tick) < len(self.names):
-            if len(self.inbox) > INBOX_TICKS:       # ticks that will not complete
-                del self.inbox[min(self.inbox)]
+        tick = self.complete_tick(d.ns, d.robot, d)
+        if tick is None:
             return
-        for old in [k for k in self.inbox if k <= d.ns]:
-            del self.inbox[old]
         self.last_step_wall = time.monotonic()
         self.step(d.ns, tick, from_tick=True)
 
@@ -178,22 +170,31 @@ class SupervisorNode(Node):
         if good is None:
             return
         # the step is the one the message names, even when its last good stand-in is older
-        ns, name = d.ns, good.robot
-        msg = good
-        if self.last is not None and ns == self.last[0]:
-            self.inbox.setdefault(ns, {})[name] = msg
-            if len(self.inbox[ns]) == len(self.names):      # a re-published step: resend
-                del self.inbox[ns]
-                for pub, out in self.last[1]:
-                    pub.publish(out)
-            return
+        ns = d.ns
         if self.last is not None and ns < self.last[0]:
             return
-        self.inbox.setdefault(ns, {})[name] = msg
-        if len(self.inbox[ns]) == len(self.names):
-            self.step(ns, self.inbox.pop(ns), from_tick=True)
-            for old in [k for k in self.inbox if k <= ns]:
-                del self.inbox[old]
+        tick = self.complete_tick(ns, good.robot, good)
+        if tick is None:
+            return
+        if self.last is not None and ns == self.last[0]:    # a re-published step: resend
+            for pub, out in self.last[1]:
+                pub.publish(out)
+            return
+        self.step(ns, tick, from_tick=True)
+
+    def complete_tick(self, ns, name, msg):
+        """Keep ``msg`` as robot ``name``'s odometry of the tick stamped ``ns``: the tick,
+        {robot: odometry}, once every robot's is in (it and any older tick are then dropped),
+        else None. More than INBOX_TICKS ticks waiting: the oldest will not complete."""
+        tick = self.inbox.setdefault(ns, {})
+        tick[name] = msg
+        if len(tick) < len(self.names):
+            if len(self.inbox) > INBOX_TICKS:
+                del self.inbox[min(self.inbox)]
+            return None
+        for old in [k for k in self.inbox if k <= ns]:
+            del self.inbox[old]
+        return tick
 
     def step(self, ns, msgs, from_tick=False):
         """One supervision step on the odometry ``msgs`` of stamp ``ns``. ``from_tick``: the
@@ -221,7 +222,6 @@ class SupervisorNode(Node):
         self.links_up = up
         delayed = self.delayed(ns, heard)
         sent = []
-        drop = self.cfg['relay_drop_rate']
         for n in self.followers:
             assignment = self.logic.modes[n]
             heard, dropped = [], []
@@ -229,7 +229,7 @@ class SupervisorNode(Node):
             for other in (self.everyone[n] if self.hears_all else needed):
                 if robot_distance(poses[n], poses[other]) > sc.R_bar or \
                         delayed[other] is None or \
-                        (drop > 0 and self.rng.random() < drop):
+                        self.relay_loss.drops():
                     if other in needed:
                         dropped.append(other)
                 else:
@@ -266,7 +266,7 @@ class SupervisorNode(Node):
     def delayed(self, ns, msgs):
         """Each robot's state as relayed (Heard): the current one, or (relay_delay > 0) the
         newest that is at least relay_delay old, None while there is none yet."""
-        delay = int(self.cfg['relay_delay'] * 1e9)
+        delay = int(self.relay_delay * 1e9)
         if delay <= 0:
             return msgs
         out = {}

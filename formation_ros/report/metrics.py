@@ -3,10 +3,9 @@
 import numpy as np
 
 from ..core.collision import robot_pairs
-
-from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, FORMATION_TOLERANCE, final_formation_errors,
-                            formation_tolerance, metrics_update, new_accumulators,
-                            settle_update, summarize)
+from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, FORMATION_TOLERANCE,
+                            final_formation_errors, formation_tolerance, metrics_update,
+                            new_accumulators, settle_update, summarize)
 
 
 def as_arrays(trajectory):

@@ -20,7 +20,8 @@ from ..core.validation import bad_pose_field, bad_stamp, bad_state_field, bad_tw
 from .cdr import OdomData, Status, decode_diagnostic_array, encode_diagnostic_array
 
 WORLD_FRAME = 'world'
-OK, WARN = ord(DiagnosticStatus.OK), ord(DiagnosticStatus.WARN)
+OK, WARN, ERROR = (ord(DiagnosticStatus.OK), ord(DiagnosticStatus.WARN),
+                   ord(DiagnosticStatus.ERROR))
 
 
 # ------------------------------------------------------------------ time
@@ -66,8 +67,8 @@ def _pairs(**values):
     return tuple((k, _text(v)) for k, v in values.items())
 
 
-def _message(ns, statuses):
-    """A DiagnosticArray object of Status tuples."""
+def diagnostic_array(ns, statuses):
+    """A DiagnosticArray object stamped ``ns`` of Status tuples (cdr.Status)."""
     msg = DiagnosticArray()
     set_stamp(msg.header.stamp, ns)
     msg.status = [DiagnosticStatus(level=bytes((st.level,)), name=st.name, message=st.message,
@@ -153,7 +154,7 @@ def _new_mode_status(robot, assignment, dropped):
 
 def make_mode(ns, robot, assignment):
     """A robot's mode at a step: message 'vr' or 'll' (+ the LLAssignment)."""
-    return _message(ns, [_mode_status(robot, assignment)])
+    return diagnostic_array(ns, [_mode_status(robot, assignment)])
 
 
 HEARD = 'heard'
@@ -233,7 +234,7 @@ def make_event(ns, event):
     if event.l_final:
         vals += _pairs(l13=float(event.l_final[0]), l23=float(event.l_final[1]),
                        l_error=float(event.l_error))
-    return _message(ns, [Status(level, event.robot, event.kind, '', vals)])
+    return diagnostic_array(ns, [Status(level, event.robot, event.kind, '', vals)])
 
 
 def parse_event(msg):
@@ -249,7 +250,7 @@ def parse_event(msg):
 
 def make_links(ns, links):
     """Which links are up: one status per pair, OK when up, WARN when down, with distance."""
-    return _message(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down', '',
+    return diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down', '',
                                 _pairs(distance=float(dist)))
                          for (a, b), (up, dist) in links.items()])
 
