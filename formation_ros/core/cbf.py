@@ -41,6 +41,12 @@ BOX_ROWS = 4            # v >= lo, -v >= -hi, l_p omega >= l_p lo, -l_p omega >=
 
 
 @jitable(inline=True)
+def barrier_radius(D, margin, l_p):
+    """r of h = |p_i - p_j|^2 - r^2: the bodies, l_p behind the points, 2 D + margin apart."""
+    return 2.0 * D + margin + 2.0 * l_p
+
+
+@jitable(inline=True)
 def projected_point(pose, l_p):
     """The virtual single integrator l_p ahead of a unicycle."""
     return (pose[0] + l_p * math.cos(pose[2]), pose[1] + l_p * math.sin(pose[2]))
@@ -74,7 +80,7 @@ def _row(k, at, ref, held, gains, box):
         h = (R_bar - margin) ** 2 - (dx * dx + dy * dy)
         ax, ay, b = -2.0 * dx, -2.0 * dy, -gamma * h - 2.0 * (dx * um[0] + dy * um[1])
     else:
-        r = 2.0 * D + margin + 2.0 * l_p
+        r = barrier_radius(D, margin, l_p)
         h = dx * dx + dy * dy - r * r
         ax, ay = 2.0 * dx, 2.0 * dy
         if m == ref:

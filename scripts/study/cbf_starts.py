@@ -11,7 +11,7 @@ import math
 import os
 import sys
 
-from formation_ros.core.cbf import projected_point
+from formation_ros.core.cbf import barrier_radius, projected_point
 from formation_ros.core.scenario import load_scenario
 from formation_ros.paths import resolve_config
 
@@ -32,7 +32,7 @@ def main(dirs):
         over = list(summary.get('overrides', {}).items()) + [('strategy', 'cbf')]
         sc = load_scenario(resolve_config(summary['scenario']), over)
         l_p = sc.cbf_projection
-        r = 2 * sc.D + sc.safety_margin + 2 * l_p
+        r = barrier_radius(sc.D, sc.safety_margin, l_p)
         rows = doc['samples']
         starts = [start_h(s['starts'], sc.robots[0].pose, r, l_p) for s in rows]
         contacts = [(s, h) for s, h in zip(rows, starts) if s['contact']]
