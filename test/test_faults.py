@@ -272,10 +272,16 @@ def test_the_lockstep_timeout_fires_with_the_defaults():
         assert (sim.cfg['lockstep_timeout'], sim.cfg['resend_period']) == (10.0, 0.5)
         g.spin_until(lambda: sim.k >= 100, 60, 't = 0.2 s')
         g.kill(g.node('follower1'))
-        killed = time.monotonic()
-        g.spin_until(lambda: 'follower1' in sim.absent, 20, 'follower1 given up on')
-        waited = time.monotonic() - killed
-        assert 9.5 <= waited < 12.0, waited       # (the step was out just before the kill)
+        published = [None]          # when the step it waits on was first published
+
+        def given_up():
+            if 'follower1' in sim.absent:
+                return True
+            published[0] = sim.step_wall
+            return False
+        g.spin_until(given_up, 20, 'follower1 given up on')
+        waited = time.monotonic() - published[0]
+        assert 10.0 <= waited < 11.0, waited
         assert sim.resent >= 15                    # it did re-publish while it waited
         k0 = sim.k
         g.spin_until(lambda: sim.k >= k0 + 50, 30, 'the others go on')
