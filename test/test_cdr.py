@@ -185,3 +185,29 @@ def test_safety_markers_draw_the_geometry_of_a_switch():
             assert (px.x, px.y) == pytest.approx(tuple(assignment.target))
             assert len(by['singular_line', i].points) == 2
             assert len(by['accessible_area', i].points) >= 3
+
+
+def test_supervisions_sharing_relayed_states_equal_rclpy_messages():
+    """One step's relayed states are encoded once and shared by every follower's supervision
+    (at whatever offset each lands, after mode statuses of different lengths): each message
+    reads in rclpy as the same supervision built from fresh copies."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from formation_ros.core.switching import LLAssignment
+    from formation_ros.wire.messages import Heard, make_supervision, parse_mode
+    ns = 1_797_386_267_495_600_000
+    step = [Heard(f'follower{i}', ns - i, 1.0 + i, -2.5 * i, 0.3, 5.0 / (i + 1), -0.1 * i)
+            for i in range(1, 8)]
+    ll = LLAssignment(robot='follower3', leaders=('reference', 'follower1'),
+                      l_desired=(5.0, 5.0), t_start=1.25, case='outside', design='fixed',
+                      target=(1.0, 2.0), target_in_area=True, theta_a=0.5, theta_b=2.0,
+                      T_r=2.0)
+    builds = [('follower1', None, step[1:], ()), ('follower2', None, step[::2], ('reference',)),
+              ('follower3', ll, step[:3], ('follower1', 'follower22')), ('follower1', None,
+              step[1:], ())]
+    for robot, assignment, heard, dropped in builds:
+        shared = make_supervision(ns, robot, assignment, heard, dropped)
+        fresh = make_supervision(ns, robot, assignment, [Heard(*h) for h in heard], dropped)
+        assert deserialize_message(shared, DiagnosticArray) == \
+            deserialize_message(fresh, DiagnosticArray)
+        assert parse_mode(shared) == parse_mode(fresh)
+        assert [h.robot for h in parse_mode(shared)[2]] == [h.robot for h in heard]

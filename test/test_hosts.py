@@ -221,11 +221,15 @@ def test_a_partition_stops_the_robots_cut_off_and_all_rejoin(hosts, tmp_path):
     gaps = run['command_gaps']
     assert gaps['follower2'][0] > 1.5 and gaps['follower1'][0] < 0.5, gaps
     # follower 2 stood during the cut (its odometry, the sim's, did not move), the others drove
+    # The link was down for at least 2.0 s from a moment no earlier than the recorder's gap
+    # began; the window ends there, not at the gap's end: the sim, another participant, may
+    # rediscover follower 2 before the recorder does, so the recorder's gap can outlast the cut.
     g, t0 = gaps['follower2']
     t_cut = t0 + run['trajectory']['t'][0]
-    inside = [(t, p) for t, p in odom_track(run, 'follower2') if t_cut + 0.8 < t < t_cut + g]
+    t_end = t_cut + min(g, 2.0)
+    inside = [(t, p) for t, p in odom_track(run, 'follower2') if t_cut + 0.8 < t < t_end]
     assert inside and max(abs(p[1] - inside[0][1][1]) for _, p in inside) < 0.05
-    ref = [(t, p) for t, p in odom_track(run, 'reference') if t_cut + 0.8 < t < t_cut + g]
+    ref = [(t, p) for t, p in odom_track(run, 'reference') if t_cut + 0.8 < t < t_end]
     assert ref[-1][1][1] - ref[0][1][1] > 2.0                        # 5 m/s along +y
     out, text = make_report(tmp_path / 'a', tmp_path / 'report')
     assert 'PASS  physical contact' in text

@@ -189,3 +189,31 @@ def test_switch_event_at_the_step_the_core_predicts(supervisor_graph):
     assert (h.robot, h.x, h.y, h.theta, h.v, h.omega) == \
         ('follower1', 6.0, -6.0, wire_heading(UP), 5.0, 0.0)
     assert relayed(fake, 'follower2', 2_000_000) == ['follower1', 'reference']
+
+
+def test_in_the_world_each_supervision_follows_its_odometry_and_the_views_come_last():
+    """In the world process (in_process_odometry) a step's supervision of each follower is
+    held until the sim has published that follower's odometry, and the safety markers and
+    pair distances wait until every supervision is out (off the followers' critical path)."""
+    from rclpy.serialization import serialize_message
+    rt = RosTest(params_args(PATH, max_stamp_age=0.0))
+    try:
+        sup = rt.add(SupervisorNode(in_process_odometry=True, context=rt.ctx))
+        sent = []
+        for n, pub in sup.supervision_pub.items():
+            pub.publish = lambda data, n=n: sent.append(('supervision', n))
+        sup.distance_pub.publish = lambda msg: sent.append(('distances', None))
+        sup.marker_pub.publish = lambda msg: sent.append(('markers', None))
+        ns = 0
+        for name, pose in FORMATION.items():
+            sup.take_odometry(serialize_message(odom(name, ns, pose)))
+        assert sent == [] and set(sup.held) == {'follower1', 'follower2'}
+        sup.release_supervision('follower2')
+        assert sent == [('supervision', 'follower2')]
+        sup.release_supervision('follower1')
+        assert sent[:2] == [('supervision', 'follower2'), ('supervision', 'follower1')]
+        assert ('distances', None) in sent[2:] and sup.held == {}
+        sup.release_supervision('follower1')        # nothing held: nothing more
+        assert len(sent) == len(set(sent))
+    finally:
+        rt.close()

@@ -11,16 +11,13 @@ def command_box(u_prev, dt, bounds, limits):
     """(v_lo, v_hi, omega_lo, omega_hi): the commands that saturation at ``bounds`` =
     (v_bound, omega_bound) and then the actuator limits (``limits``: v_max, omega_max, and
     from the previous command accel_max, alpha_max; a limit <= 0 is off) leave as they are."""
-    v_lo, v_hi, w_lo, w_hi = -bounds[0], bounds[0], -bounds[1], bounds[1]
-    if limits[0] > 0:
-        v_lo, v_hi = max(v_lo, -limits[0]), min(v_hi, limits[0])
-    if limits[1] > 0:
-        w_lo, w_hi = max(w_lo, -limits[1]), min(w_hi, limits[1])
-    if limits[2] > 0:
-        v_lo, v_hi = max(v_lo, u_prev[0] - limits[2] * dt), min(v_hi, u_prev[0] + limits[2] * dt)
-    if limits[3] > 0:
-        w_lo, w_hi = max(w_lo, u_prev[1] - limits[3] * dt), min(w_hi, u_prev[1] + limits[3] * dt)
-    return (v_lo, v_hi, w_lo, w_hi)
+    # one assignment per name: numba's inliner warns on names rebound in branches
+    v_cap = min(bounds[0], limits[0] if limits[0] > 0 else math.inf)
+    w_cap = min(bounds[1], limits[1] if limits[1] > 0 else math.inf)
+    dv = limits[2] * dt if limits[2] > 0 else math.inf
+    dw = limits[3] * dt if limits[3] > 0 else math.inf
+    return (max(-v_cap, u_prev[0] - dv), min(v_cap, u_prev[0] + dv),
+            max(-w_cap, u_prev[1] - dw), min(w_cap, u_prev[1] + dw))
 
 
 @jitable(inline=True)

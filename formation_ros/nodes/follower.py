@@ -8,7 +8,8 @@ relayed state with a value that is not finite or a stamp far off, are rejected a
 (throttled warning naming topic, robot and field). The last good state of the reference and
 the leaders is held for input_timeout (core.InputHold); older counts as missing and the
 robot stops (zero command) until fresh data returns. In realtime a watchdog
-stops the robot when no supervision arrived for input_timeout (the supervisor is gone).
+(every input_timeout / 5) stops the robot when no supervision arrived for input_timeout
+(the supervisor is gone).
 Episodes of singular geometry, saturation, actuator limits, the safety filter acting and
 lost input are published as events on ``events``.
 """
@@ -53,7 +54,9 @@ class FollowerNode(RobotNode):
         self.create_subscription(DiagnosticArray, 'supervision', self.on_supervision,
                                  qos.STREAM_READER, raw=True)
         if not self.lockstep:
-            self.create_timer(period, self.on_watchdog)
+            # a fifth of input_timeout (not every period: a wake-up each period costs the
+            # other robots' latency on a shared computer, docs/performance.md)
+            self.create_timer(max(period, sc.input_timeout / 5), self.on_watchdog)
 
     def now_ns(self):
         return self.get_clock().now().nanoseconds

@@ -13,6 +13,7 @@ costs more than anything else the supervisor does in a step (docs/performance.md
 """
 
 import collections
+import functools
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -46,6 +47,22 @@ OWN = node_params.SUPERVISOR
 INBOX_TICKS = 8
 
 
+class Outgoing:
+    """A follower's supervision of a step, encoded when it is first sent: in the world
+    process a follower's goes out right after its odometry, so the first follower can act
+    while the later ones' are still being encoded."""
+
+    __slots__ = ('pub', 'make', 'data')
+
+    def __init__(self, pub, make):
+        self.pub, self.make, self.data = pub, make, None
+
+    def publish(self):
+        if self.data is None:
+            self.data = self.make()
+        self.pub.publish(self.data)
+
+
 class SupervisorNode(Node):
     def __init__(self, in_process_odometry=False, **kwargs):
         """``in_process_odometry``: the sim of this process hands over every odometry
@@ -69,8 +86,9 @@ class SupervisorNode(Node):
         self.inbox = {}
         self.last_step_wall = 0.0   # realtime: when the last step was taken (monotonic)
         self.latest = {}            # realtime: the newest odometry of each robot
-        self.last = None            # (ns, [(publisher, msg), ...]) of the last step
-        self.held = {}              # in-process odometry: follower -> its step's supervision
+        self.last = None            # (ns, [Outgoing, ...]) of the last step
+        self.held = {}              # in-process odometry: follower -> its step's Outgoing
+        self.after_release = None   # what is published once every held supervision is out
         self.links_up = None        # the last links published: up or not, pair by pair
         self.supervision_pub = {n: self.create_publisher(DiagnosticArray, supervision_topic(n),
                                                          qos.STREAM) for n in self.followers}
@@ -177,8 +195,8 @@ class SupervisorNode(Node):
         if tick is None:
             return
         if self.last is not None and ns == self.last[0]:    # a re-published step: resend
-            for pub, out in self.last[1]:
-                pub.publish(out)
+            for out in self.last[1]:
+                out.publish()
             return
         self.step(ns, tick, from_tick=True)
 
@@ -235,22 +253,31 @@ class SupervisorNode(Node):
                 else:
                     heard.append(delayed[other])
             self.dropped_relays += len(dropped)
-            sent.append((self.supervision_pub[n],
-                         make_supervision(ns, n, assignment, heard, dropped)))
+            sent.append(Outgoing(self.supervision_pub[n], functools.partial(
+                make_supervision, ns, n, assignment, heard, dropped)))
         if self.in_process_odometry and from_tick:
             self.held = dict(zip(self.followers, sent))
         else:
-            for pub, out in sent:
-                pub.publish(out)
+            for out in sent:
+                out.publish()
         self.last = (ns, sent)
         period = self.cfg['marker_period']
         if period > 0 and (ns >= self.next_markers or self.logic.modes != before):
             self.next_markers = ns + int(period * 1e9)
-            # built only while someone listens (a recorder, RViz, Foxglove): they are costly
-            # for the paper's scenario, on the step's critical path (docs/performance.md)
-            if self.marker_pub.get_subscription_count() > 0:
-                self.marker_pub.publish(safety_markers(ns, sc, poses, self.logic.modes))
-            self.distance_pub.publish(distances_message(self.links(up, rho)))
+            views = functools.partial(self.publish_views, ns, poses, dict(self.logic.modes),
+                                      self.links(up, rho))
+            if self.held:       # after the followers' supervisions: off their critical path
+                self.after_release = views
+            else:
+                views()
+
+    def publish_views(self, ns, poses, modes, links):
+        """The safety circles (markers) and the pair distances of a step, for a viewer."""
+        # built only while someone listens (a recorder, RViz, Foxglove): they are costly
+        # for the paper's scenario (docs/performance.md)
+        if self.marker_pub.get_subscription_count() > 0:
+            self.marker_pub.publish(safety_markers(ns, self.sc, poses, modes))
+        self.distance_pub.publish(distances_message(links))
 
     def links(self, up, rho):
         """{(a, b): (up, distance)} of every pair in the scenario's robot order."""
@@ -261,7 +288,10 @@ class SupervisorNode(Node):
         its odometry)."""
         held = self.held.pop(robot, None)
         if held is not None:
-            held[0].publish(held[1])
+            held.publish()
+        if not self.held and self.after_release is not None:
+            views, self.after_release = self.after_release, None
+            views()
 
     def delayed(self, ns, msgs):
         """Each robot's state as relayed (Heard): the current one, or (relay_delay > 0) the

@@ -165,7 +165,7 @@ def _cdr_string(text, keep=True):
 _PAD = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')      # by size % 4
 
 
-_KEPT = {}              # id(Status) -> (Status, start offset % 4, its bytes): memoized
+_KEPT = {}              # (id(Status), start offset % 4) -> (Status, its bytes): memoized
 
 
 def _status_chunks(st):
@@ -191,7 +191,8 @@ def _aligned(parts, size, chunks):
 def encode_diagnostic_array(ns, statuses, frame_id='', memo=0):
     """Serialized diagnostic_msgs/DiagnosticArray of ``statuses`` (Status) stamped ``ns``.
     ``memo``: the first ``memo`` statuses are kept, encoded, for the next calls with the very
-    same Status objects (a follower's mode status repeats every step of a phase)."""
+    same Status objects (a follower's mode status repeats every step of a phase; a robot's
+    relayed state goes to every follower that hears it in a step)."""
     parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
     size = _aligned(parts, _STAMP.size, [_cdr_string(frame_id), _U32.pack(len(statuses))])
     for i, st in enumerate(statuses):
@@ -200,15 +201,16 @@ def encode_diagnostic_array(ns, statuses, frame_id='', memo=0):
         if i >= memo:
             size = _aligned(parts, size, _status_chunks(st))
             continue
-        kept = _KEPT.get(id(st))
-        if kept is None or kept[0] is not st or kept[1] != size % 4:
+        key = (id(st), size % 4)
+        kept = _KEPT.get(key)
+        if kept is None or kept[0] is not st:
             own = []
             _aligned(own, size, _status_chunks(st))
-            if len(_KEPT) > 256:
+            if len(_KEPT) > 1024:
                 _KEPT.clear()
-            kept = _KEPT[id(st)] = (st, size % 4, b''.join(own))
-        parts.append(kept[2])
-        size += len(kept[2])
+            kept = _KEPT[key] = (st, b''.join(own))
+        parts.append(kept[1])
+        size += len(kept[1])
     return b''.join(parts)
 
 

@@ -167,12 +167,24 @@ def make_supervision(ns, robot, assignment, heard, dropped=()):
     injected loss); then one status (message 'heard') per robot it hears, ``heard`` [Heard],
     with one value: key 'stamp x y theta v omega', those numbers space-separated (one
     string, not six: a string costs more to write and read than its number)."""
-    sts = [_mode_status(robot, assignment, dropped)]
-    for h in heard:
-        sts.append(Status(OK, h.robot, HEARD, '', ((HEARD_KEY, (
+    sts = [_mode_status(robot, assignment, dropped)] + [_heard_status(h) for h in heard]
+    return encode_diagnostic_array(ns, sts, memo=len(sts))
+
+
+_HEARD_STATUS = {}      # id(Heard) -> (Heard, its Status): one per robot and step, shared
+
+
+def _heard_status(h):
+    """The 'heard' status of ``h``: built (and then encoded) once for all the followers that
+    hear the robot in a step, which pass the very same Heard."""
+    kept = _HEARD_STATUS.get(id(h))
+    if kept is None or kept[0] is not h:
+        if len(_HEARD_STATUS) > 1024:
+            _HEARD_STATUS.clear()
+        kept = _HEARD_STATUS[id(h)] = (h, Status(OK, h.robot, HEARD, '', ((HEARD_KEY, (
             f'{int(h.ns)} {float(h.x)!r} {float(h.y)!r} {float(h.theta)!r} {float(h.v)!r} '
             f'{float(h.omega)!r}')),)))
-    return encode_diagnostic_array(ns, sts, memo=1)
+    return kept[1]
 
 
 def _heard(st):
