@@ -18,7 +18,8 @@ For the paper's scenario (2 followers) and 3, 6, 12, 24 followers in ranks:
               --repeats runs, interleaved with procs'
 and, for every size, the realtime graph at 100 Hz with the recorder (one process per robot
 and the world): latency from a follower's odometry to the command it causes (p50, p99, max)
-and the sim's missed periods (a period more than 1.5x late).
+and the sim's missed periods (a period more than 1.5x late), also with the followers
+replaced by echo_follower.py (answer at once, no work): the floor of the rest.
 
 Usage: scripts/bench/run_all.py [--sizes 2,3,6,12,24] [--graph-steps 2000]
                                 [--realtime-seconds 60] [--skip-procs] [--repeats 3]
@@ -100,9 +101,9 @@ def sim_log_rate(out):
 
 
 def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=False,
-               publication='SYNCHRONOUS', layout='robots'):
+               publication='SYNCHRONOUS', layout='robots', domain=None):
     out = tempfile.mkdtemp(prefix='bench_run_')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain or next_domain()),
                FORMATION_EXECUTOR='events' if events else 'single',
                RMW_FASTRTPS_PUBLICATION_MODE=publication)
     args = ['bash', os.path.join(ROOT, 'scripts', 'run_graph.sh'), path, '--dt', str(dt),
@@ -116,16 +117,34 @@ def procs_rate(path, dt, steps, events=True, mode='lockstep', extra=(), record=F
     return out
 
 
-def realtime_latency(path, seconds, supervision='on_arrival'):
+def realtime_latency(path, seconds, supervision='on_arrival', floor=False):
     """Realtime at 100 Hz with the recorder: latencies from the bag. ``supervision``: the
-    supervisor's realtime_supervision."""
+    supervisor's realtime_supervision. ``floor``: the followers are echo_follower.py
+    processes (an answer at once, no work): what the rest of the graph costs."""
     import numpy as np
     from formation_ros.bag.reader import find_bag
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
-    out = procs_rate(path, 0.01, int(seconds * 100), mode='realtime',
-                     extra=['-p', 'rate:=100.0', '-p', f'realtime_supervision:={supervision}'],
-                     record=True)
+    domain, echoes, extra = next_domain(), [], []
+    if floor:
+        sc = load_scenario(path)
+        extra = ['--only', f'world,recorder,{sc.reference.name}']
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        echoes = [subprocess.Popen(
+            [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                          'echo_follower.py'), '--ros-args', '-r',
+             f'__ns:=/{rb.name}'], env=env, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL) for rb in sc.followers]
+    try:
+        out = procs_rate(path, 0.01, int(seconds * 100), mode='realtime', domain=domain,
+                         extra=['-p', 'rate:=100.0', '-p',
+                                f'realtime_supervision:={supervision}', *extra],
+                         record=True)
+    finally:
+        for p in echoes:
+            p.terminate()
+        for p in echoes:
+            p.wait(timeout=30)
     odom, cmds = {}, {}
     with AnyReader([find_bag(out)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
         for c, t, raw in r.messages():
@@ -237,26 +256,27 @@ def main():
 
 
 def realtime_table(sizes, tmp, seconds):
-    """The realtime latency of each size, the supervision on arrival (the default) and on
-    its timer (before), alternating in this one run; p99 ratio timer / on arrival."""
+    """The realtime latency of each size: the supervision on arrival (the default), on its
+    timer (before), and the floor (followers that answer at once), alternating in this one
+    run; each row's p99 against the floor's."""
     print(f'\nrealtime, 100 Hz, recorder on, {seconds:g} s each, one process per robot and '
           'the world: latency from a follower\'s odometry to the command it causes, and '
-          'missed sim periods (more than 1.5x late)\n')
+          'missed sim periods (more than 1.5x late); floor: the followers replaced by '
+          'echo_follower.py (no work), the same world and recorder\n')
     print('| followers | supervision | p50 ms | p99 ms | max ms | missed periods | '
-          'p99 timer / on arrival |')
+          'p99 / floor p99 |')
     print('| --- | --- | --- | --- | --- | --- | --- |')
     for n in sizes:
         got = {}
-        for supervision in ('on_arrival', 'timer'):
-            rt = got[supervision] = realtime_latency(scenario_file(n, tmp), seconds,
-                                                     supervision)
-            ratio = (f"{got['timer']['p99'] / got['on_arrival']['p99']:.1f}"
-                     if supervision == 'timer' else '')
-            print(f"| {n} | {supervision} | {rt['p50']:.2f} | {rt['p99']:.2f} | "
+        for kind in ('floor', 'on_arrival', 'timer'):
+            rt = got[kind] = realtime_latency(scenario_file(n, tmp), seconds,
+                                              'on_arrival' if kind == 'floor' else kind,
+                                              floor=kind == 'floor')
+            label = 'on_arrival, floor' if kind == 'floor' else kind
+            print(f"| {n} | {label} | {rt['p50']:.2f} | {rt['p99']:.2f} | "
                   f"{rt['max']:.2f} | {rt['missed']} of {rt['periods']} "
-                  f"({100.0 * rt['missed'] / max(rt['periods'], 1):.1f}%) | {ratio} |",
-                  flush=True)
-
+                  f"({100.0 * rt['missed'] / max(rt['periods'], 1):.1f}%) | "
+                  f"{rt['p99'] / got['floor']['p99']:.2f} |", flush=True)
 
 if __name__ == '__main__':
     main()
