@@ -6,16 +6,23 @@ import math
 from .jit import jitable
 
 
+@jitable
+def _bound_of(limit):
+    """A limit as a bound: itself, or infinity when it is off (<= 0). Not inlined: numba's
+    inliner warns on the branch's merged value inside the step loop."""
+    if limit > 0:
+        return limit
+    return math.inf
+
+
 @jitable(inline=True)
 def command_box(u_prev, dt, bounds, limits):
     """(v_lo, v_hi, omega_lo, omega_hi): the commands that saturation at ``bounds`` =
     (v_bound, omega_bound) and then the actuator limits (``limits``: v_max, omega_max, and
     from the previous command accel_max, alpha_max; a limit <= 0 is off) leave as they are."""
-    # one assignment per name: numba's inliner warns on names rebound in branches
-    v_cap = min(bounds[0], limits[0] if limits[0] > 0 else math.inf)
-    w_cap = min(bounds[1], limits[1] if limits[1] > 0 else math.inf)
-    dv = limits[2] * dt if limits[2] > 0 else math.inf
-    dw = limits[3] * dt if limits[3] > 0 else math.inf
+    v_cap = min(bounds[0], _bound_of(limits[0]))
+    w_cap = min(bounds[1], _bound_of(limits[1]))
+    dv, dw = _bound_of(limits[2]) * dt, _bound_of(limits[3]) * dt      # dt > 0
     return (max(-v_cap, u_prev[0] - dv), min(v_cap, u_prev[0] + dv),
             max(-w_cap, u_prev[1] - dw), min(w_cap, u_prev[1] + dw))
 
