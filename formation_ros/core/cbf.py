@@ -33,6 +33,7 @@ import math
 
 from .hold import hold_fresh
 from .jit import jitable, norm2
+from .limits import clip_to_box
 
 # the QP's answer: the nominal command, a filtered one, or none (stop)
 QP_NOMINAL, QP_FILTERED, QP_INFEASIBLE = 0, 1, 2
@@ -187,8 +188,8 @@ def cbf_filter(v, w, n, own, own_v, ref, held_t, held, now, timeout, gains, box)
                 more |= 1 << k
         if more == 0:
             if by < 0:      # the box alone: the clip that saturation and the limits make
-                return max(box[0], min(box[1], v)), max(box[2], min(box[3], w)), -1, \
-                    QP_NOMINAL
+                cv, cw = clip_to_box(v, w, box)
+                return cv, cw, -1, QP_NOMINAL
             return u[0], u[1] / l_p, by, QP_FILTERED
         mask |= more
     return 0.0, 0.0, _first_barrier(mask, R, ref), QP_INFEASIBLE

@@ -28,14 +28,19 @@ def command_box(u_prev, dt, bounds, limits):
 
 
 @jitable(inline=True)
+def clip_to_box(v, w, box):
+    """(v, omega) clipped to ``box`` = (v_lo, v_hi, omega_lo, omega_hi) (command_box)."""
+    return max(box[0], min(box[1], v)), max(box[2], min(box[3], w))
+
+
+@jitable(inline=True)
 def limit_command(u, u_prev, dt, v_max=0.0, omega_max=0.0, accel_max=0.0, alpha_max=0.0):
     """(v, omega) within |v| <= v_max, |omega| <= omega_max and, from the previous command,
     |dv/dt| <= accel_max, |domega/dt| <= alpha_max; returns ((v, omega), limited). (The
     previous command met the speed limits, so the clip to command_box is the velocity
     clip followed by the acceleration clip, diff_drive_controller's order.)"""
-    v_lo, v_hi, w_lo, w_hi = command_box(u_prev, dt, (math.inf, math.inf),
-                                         (v_max, omega_max, accel_max, alpha_max))
-    v, w = max(v_lo, min(v_hi, u[0])), max(w_lo, min(w_hi, u[1]))
+    v, w = clip_to_box(u[0], u[1], command_box(u_prev, dt, (math.inf, math.inf),
+                                                (v_max, omega_max, accel_max, alpha_max)))
     return (v, w), (v != u[0] or w != u[1])
 
 

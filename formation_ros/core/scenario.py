@@ -552,9 +552,9 @@ def _check_starts(robots, D, d, R_bar):
 
 def _check_fixed_targets(val, robots, D, d, R_bar):
     """A fixed P_x design (target_design: fixed): eqs. (23), (24) and Theorem 1 at P_x."""
-    l_desired = tuple(val['l_desired'])
     if val['target_design'] != 'fixed':
         return
+    l_desired = tuple(val['l_desired'])
     for k, ld in enumerate(l_desired):
         if not ld > 2.0 * (D + d):                      # eq. (23)
             raise ScenarioError(

@@ -9,6 +9,9 @@ each of them, and a misspelt name is still refused (params.declare_scenario).
 STAMPED = {'enable_stamped_cmd_vel': (True, 'cmd_vel is geometry_msgs/TwistStamped (Jazzy '
                                             'bases) or, false, Twist')}
 
+# the seed of the faults injected on a link (nodes/faults.py), the sim's and the supervisor's
+FAULT_SEED = {'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)')}
+
 ROBOT = {
     'robot': ('', "this robot's name in the scenario; empty: the node's namespace"),
     **STAMPED,
@@ -31,14 +34,14 @@ SIM = {
                       'lossy link to the robots; lockstep recovers them by re-publishing)'),
     'cmd_delay': (0.0, 'fault injection, realtime: apply each received command this late '
                   '[s] (a slow link to the robots)'),
-    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
+    **FAULT_SEED,
 }
 
 SUPERVISOR = {
     'marker_period': (0.1, 'sim seconds between safety-geometry MarkerArrays; 0 disables'),
     'relay_drop_rate': (0.0, 'fault injection: share [0, 1) of relayed messages dropped'),
     'relay_delay': (0.0, 'fault injection: relay each robot\'s odometry this late [s]'),
-    'fault_seed': (1, 'seed of the injected drops (runs repeat exactly)'),
+    **FAULT_SEED,
     'max_stamp_age': (1.0, 'reject odometry stamped more than this [s] in the past'),
     'max_stamp_lead': (0.5, 'reject odometry stamped more than this [s] in the future'),
     'realtime_supervision': ('on_arrival', "realtime: 'on_arrival', a step as soon as a sim "

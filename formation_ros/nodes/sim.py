@@ -11,7 +11,6 @@ during the last step; a command_delay holds each command that long). Modes:
     than cmd_timeout (sim seconds; 0 disables) is taken as zero.
 """
 
-import collections
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
@@ -33,7 +32,7 @@ from ..wire.messages import DECODE_ERRORS, RejectCounter, set_stamp
 from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
 from . import node_params
 from .common import NODE_OPTIONS, run_node, wall_clock
-from .faults import InjectedLoss, injected_delay
+from .faults import DelayLine, InjectedLoss, injected_delay
 from .health import ERROR, OK, WARN, Health
 from .params import declare_own, declare_scenario
 
@@ -76,7 +75,7 @@ class SimNode(Node):
             raise ScenarioError(f"cmd_delay: must be 0 in lockstep (there the core's "
                                 f"command_delay holds commands), got {self.cmd_delay}")
         self.dropped_cmds = 0
-        self.cmd_queue = {n: collections.deque() for n in self.names}  # (due ns, (v, w))
+        self.cmd_lines = {n: DelayLine(self.cmd_delay) for n in self.names}
         self.missing = 0
         self.resent = 0             # lockstep: steps re-published for a missing command
         self.absent = set()         # lockstep: robots given up on until they command again
@@ -154,7 +153,7 @@ class SimNode(Node):
         else:
             now = self.get_clock().now().nanoseconds
             if self.cmd_delay > 0.0:
-                self.cmd_queue[name].append((now + int(self.cmd_delay * 1e9), u))
+                self.cmd_lines[name].put(now, u)
             else:
                 self.latest[name] = (now, u)
 
@@ -351,10 +350,11 @@ class SimNode(Node):
             self.publish_step()
             return
         now = self.get_clock().now().nanoseconds
-        for n, queue in self.cmd_queue.items():     # injected delay: the commands now due
-            while queue and queue[0][0] <= now:
-                due, u = queue.popleft()
-                self.latest[n] = (due, u)
+        if self.cmd_delay > 0.0:                    # injected delay: the commands now due
+            for n, line in self.cmd_lines.items():
+                got = line.arrived(now)
+                if got is not None:
+                    self.latest[n] = (got[0] + line.delay, got[1])
         timeout = self.cfg['cmd_timeout']
         commands = {}
         for n in self.names:

@@ -12,7 +12,6 @@ One message per follower and step, not a relay per robot heard: a publish across
 costs more than anything else the supervisor does in a step (docs/performance.md).
 """
 
-import collections
 import functools
 import time
 
@@ -34,7 +33,7 @@ from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_T
                            mode_topic, odom_topic, supervision_topic)
 from . import node_params
 from .common import NODE_OPTIONS, run_node, wall_clock
-from .faults import InjectedLoss, injected_delay
+from .faults import DelayLine, InjectedLoss, injected_delay
 from .health import OK, Health
 from .markers import distances_message, safety_markers
 from .params import declare_own, declare_scenario
@@ -107,7 +106,7 @@ class SupervisorNode(Node):
             raise ScenarioError("realtime_supervision: expected 'on_arrival' or 'timer', got "
                                 f"{self.cfg['realtime_supervision']!r}")
         self.on_arrival = self.cfg['realtime_supervision'] == 'on_arrival'
-        self.history = {n: collections.deque() for n in self.names}   # for relay_delay
+        self.relay_lines = {n: DelayLine(self.relay_delay) for n in self.names}
         self.good = {}              # the last good odometry message of each robot
         self.rejects = RejectCounter(self)
         self.dropped_relays = 0
@@ -296,18 +295,14 @@ class SupervisorNode(Node):
     def delayed(self, ns, msgs):
         """Each robot's state as relayed (Heard): the current one, or (relay_delay > 0) the
         newest that is at least relay_delay old, None while there is none yet."""
-        delay = int(self.relay_delay * 1e9)
-        if delay <= 0:
+        if self.relay_delay <= 0:
             return msgs
         out = {}
         for n, m in msgs.items():
-            hist = self.history[n]
-            hist.append((ns, m))
-            while len(hist) > 1 and hist[1][0] <= ns - delay:
-                hist.popleft()
-            out[n] = hist[0][1] if hist[0][0] <= ns - delay else None
+            self.relay_lines[n].put(ns, m)
+            got = self.relay_lines[n].arrived(ns)
+            out[n] = None if got is None else got[1]
         return out
-
 
 def main(args=None):
     raise SystemExit(run_node(SupervisorNode, args, 'supervisor'))

@@ -215,7 +215,7 @@ def _assignment(st):
     if assignment is None:
         vals = dict(st.values)
         assignment = LLAssignment(robot=st.name, t_start=float(vals['t_start']),
-                           **_phase_fields(vals))
+                                  **_phase_fields(vals))
         if len(_MODES) > 256:
             _MODES.clear()
         _MODES[st] = assignment
@@ -262,9 +262,9 @@ def parse_event(msg):
 
 def make_links(ns, links):
     """Which links are up: one status per pair, OK when up, WARN when down, with distance."""
-    return diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down', '',
-                                _pairs(distance=float(dist)))
-                         for (a, b), (up, dist) in links.items()])
+    return diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down',
+                                        '', _pairs(distance=float(dist)))
+                                 for (a, b), (up, dist) in links.items()])
 
 
 def parse_links(msg):

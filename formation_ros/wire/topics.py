@@ -10,6 +10,7 @@ TWIST = 'geometry_msgs/msg/Twist'
 DIAGNOSTICS = 'diagnostic_msgs/msg/DiagnosticArray'
 CLOCK = 'rosgraph_msgs/msg/Clock'
 MARKERS = 'visualization_msgs/msg/MarkerArray'
+FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 
 CLOCK_TOPIC = '/clock'
 DIAGNOSTICS_TOPIC = '/diagnostics'       # every node's health, 1 Hz (nodes/health.py)
@@ -42,7 +43,6 @@ def mode_topic(robot):
 
 def robot_events_topic(robot):
     return f'/{robot}/events'
-FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 
 
 def graph_topics(scenario, stamped_cmd_vel=True):

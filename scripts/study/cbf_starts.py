@@ -12,6 +12,7 @@ import os
 import sys
 
 from formation_ros.core.cbf import barrier_radius, projected_point
+from formation_ros.core.collision import robot_pairs
 from formation_ros.core.scenario import load_scenario
 from formation_ros.paths import resolve_config
 
@@ -20,7 +21,7 @@ def start_h(start, ref_pose, r, l_p):
     """The smallest barrier value over the start's pairs (reference included)."""
     poses = [ref_pose] + list(start.values())
     pts = [projected_point(p, l_p) for p in poses]
-    return min(math.dist(a, b) ** 2 - r * r for i, a in enumerate(pts) for b in pts[i + 1:])
+    return min(math.dist(a, b) ** 2 - r * r for a, b in robot_pairs(pts))
 
 
 def main(dirs):
