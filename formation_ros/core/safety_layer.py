@@ -61,6 +61,8 @@ def own_parameters(sc):
 
 # [rad/s per rad] a robot that stands turns to face along the line to the robot blocking it
 ESCAPE_GAIN = 5.0
+# [rad] the heading's uncertainty in a camera's frame beyond its turning (its noise)
+HEADING_SLACK = 0.05
 # a bearing this close to perpendicular gives no bound on v (the robot cannot change rho)
 PERPENDICULAR = 1e-9
 
@@ -77,7 +79,7 @@ def _bound(a, b, m, lo, hi, lo_by, hi_by):
     return lo, hi, lo_by, hi_by
 
 
-@jitable(inline=True)
+@jitable
 def decay(H, gamma, dt):
     """A braking barrier's H(next) >= decay H: 1 - gamma dt while H >= 0; once H < 0 (in
     the margin, or too fast for it) H may not fall further, and need not rise at once,
@@ -118,6 +120,83 @@ def stopping_interval(A, K, B, C):
         w1 = max(w1, 0.0)
         a1, a2 = (w1, w2) if sgn > 0 else (-w2, -w1)
         lo, hi = min(lo, a1), max(hi, a2)
+    return lo, hi
+
+
+@jitable
+def stop_travel(V, A, K, dt):
+    """How far a base at speed V goes over the next step and then braking to rest along
+    its heading (signed: backwards for V < 0): (dt + K) V + A V |V|, A = 1 / (2 accel_max),
+    K its speed lag."""
+    return (dt + K) * V + A * V * abs(V)
+
+
+@jitable
+def stop_speed(travel, A, K, dt):
+    """The speed V whose stop_travel is ``travel`` (its inverse: stop_travel increases)."""
+    b = dt + K
+    if A == 0.0:
+        return travel / b
+    return math.copysign((math.sqrt(b * b + 4.0 * A * abs(travel)) - b) / (2.0 * A), travel)
+
+
+@jitable
+def stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt):
+    """The stop-point barrier of two followers over one step of this one: B = |gap + l e| -
+    off, l its stop_travel at heading e, gap from the other's stop point to this robot's
+    position; this one may let B fall by half of what decay allows, B >= (1 + decay) B_now
+    / 2 (the other the other half: braking hardest never moves a stop point, so either can
+    always keep its half). B is convex in l, so its tangent at travel_hold bounds it from
+    below: (slope g, rhs) of the half-line g l >= rhs, g ~ 0 when l does not change B."""
+    sx, sy = gap[0] + travel_hold * e[0], gap[1] + travel_hold * e[1]
+    dist = norm2(sx, sy)
+    if dist == 0.0:
+        return 0.0, 0.0
+    g = (sx * e[0] + sy * e[1]) / dist
+    target = 0.5 * (1.0 + decay(B_now, gamma, dt)) * B_now
+    return g, target - (dist - off) + g * travel_hold
+
+
+@jitable
+def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, response, gamma,
+                dt):
+    """The turn rates (lo, hi) of the base over the next step that keep each stop-point
+    barrier of this follower (stop_point_bound) within its half when it brakes hardest:
+    braking alone cannot move a stop point sideways, so a fast robot may not steer its stop
+    point into another's faster than the pair's slack allows (linear in the turn: the
+    heading's tangent)."""
+    x, y, th = me_pose
+    accel = base.limits[2]
+    A = 0.5 / accel if accel > 0.0 else 0.0
+    k_v, c_v = response[0], response[1]
+    V_brake = c_v
+    if accel > 0.0:
+        V_brake = math.copysign(max(abs(c_v), abs(v_now) - accel * dt), v_now) \
+            if abs(c_v) < abs(v_now) else c_v
+    travel = stop_travel(V_brake, A, lag, dt)
+    r_now = stop_travel(v_now, A, lag, 0.0)
+    e0, e1 = math.cos(th), math.sin(th)
+    lo, hi = -math.inf, math.inf
+    for m in range(len(heard.held)):
+        if m == n or m == REF or not heard_fresh(heard, m):
+            continue
+        held = heard.held[m]
+        vm, tm = held[3], held[2]
+        m_stop = stop_travel(vm, A, lag, 0.0)
+        gx = x - held[0] - vm * math.cos(tm) * ahead - m_stop * math.cos(tm)
+        gy = y - held[1] - vm * math.sin(tm) * ahead - m_stop * math.sin(tm)
+        off = 2.0 * D + margin + age * abs(vm)
+        B_now = norm2(gx + r_now * e0, gy + r_now * e1) - off
+        sx, sy = gx + travel * e0, gy + travel * e1
+        dist = norm2(sx, sy)
+        if dist == 0.0:
+            continue
+        g = travel * (-sx * e1 + sy * e0) / dist * dt      # dB per unit of turn rate
+        need = 0.5 * (1.0 + decay(B_now, gamma, dt)) * B_now - (dist - off)
+        if g > PERPENDICULAR:
+            lo = max(lo, need / g)
+        elif g < -PERPENDICULAR:
+            hi = min(hi, need / g)
     return lo, hi
 
 
@@ -172,6 +251,18 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     braking = accel > 0.0 or lag > 0.0
     v_now = u_prev[0]
     ahead = nd * dt
+    if braking and k_w != 0.0:
+        # steer no faster toward another's stop point than braking can answer
+        w_lo, w_hi = steer_bound(pose, v_now, heard, n, ahead, D, margin, age, base, lag,
+                                 (k_v, c_v), gamma, dt)
+        w_e = k_w * w + c_w
+        if w_lo > w_hi:
+            w_e = 0.5 * (w_lo + w_hi)
+        elif w_e < w_lo:
+            w_e = w_lo
+        elif w_e > w_hi:
+            w_e = w_hi
+        w = (w_e - c_w) / k_w
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(heard.held)):
@@ -188,13 +279,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         h = rho - 2.0 * D - margin
         if age > 0.0:
             # a pose up to ``age`` old: m may be that much travel nearer, and this robot
-            # (whose own pose is as old, and which may turn through any heading in that
-            # time) no faster than its share of the gap covers in it
+            # (whose own pose is as old) no faster toward m than its share of the gap
+            # covers in that time, on any heading it may have had meanwhile (turning at
+            # its rate, and the heading's noise)
             h -= age * abs(vm)
             cap = max((1.0 if m == REF else 0.5) * h, 0.0) / age
-            if -cap > lo:
+            span = abs(k_w * w + c_w) * age + HEADING_SLACK
+            u_lo, u_hi = _bearings(th - span, 2.0 * span, 1.0, nx, ny)
+            if u_hi > 0.0 and -cap > lo:        # backwards would close in
                 lo, lo_by = -cap, m
-            if cap < hi:
+            if u_lo < 0.0 and cap < hi:         # forwards would close in
                 hi, hi_by = cap, m
         a_lo, a_hi = _bearings(th, k_w * w + c_w, dt, nx, ny)
         toward = vm * (math.cos(tm) * nx + math.sin(tm) * ny)   # m's speed along n
@@ -208,23 +302,23 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                 0.0 if a_lo < 0.0 < a_hi else min(abs(a_lo), abs(a_hi)))
             a_e = max(a_e, 1e-9)
             own = max(-v_now * a_lo, -v_now * a_hi)         # its own share of the closing
-            if m == REF:    # the reference never yields: the follower takes all of it
-                c_max = closing_bound(h, toward + own, a_e, lag, gamma, dt)
-            else:           # of two followers each takes half (each its own speed)
-                c_max = closing_bound(0.5 * h, own, a_e, lag, gamma, dt)
+            # the reference never yields: the follower takes all of it
+            c_max = closing_bound(h, toward + own, a_e, lag, gamma, dt)
             c_out = closing_bound(R_bar - margin - rho, -toward - min(
                 -v_now * a_lo, -v_now * a_hi), a_e, lag, gamma, dt)
-        # the closing speed toward m at most c_max: a V >= b on the base's V = k_v v + c_v
-        b = toward - c_max if m == REF else -c_max
-        lo, hi, lo_by, hi_by = _bound(a_lo * k_v, b - a_lo * c_v, m, lo, hi, lo_by, hi_by)
-        lo, hi, lo_by, hi_by = _bound(a_hi * k_v, b - a_hi * c_v, m, lo, hi, lo_by, hi_by)
-        if accel > 0.0:
-            # the stopping barrier, at both ends of the heading's sweep, on V = k_v v + c_v
-            share = 1.0 if m == REF else 0.5
-            K = lag + (max(toward, 0.0) / accel if m == REF else 0.0)
+        if m == REF or not braking:
+            # the closing speed toward m at most c_max (of two followers: this one's own
+            # half): a V >= b on the base's V = k_v v + c_v
+            b = toward - c_max if m == REF else -c_max
+            lo, hi, lo_by, hi_by = _bound(a_lo * k_v, b - a_lo * c_v, m, lo, hi, lo_by, hi_by)
+            lo, hi, lo_by, hi_by = _bound(a_hi * k_v, b - a_hi * c_v, m, lo, hi, lo_by, hi_by)
+        if braking and m == REF and accel > 0.0:
+            # room to stop on any path, the reference's travel toward it while it brakes
+            # taken on; at both ends of the heading's sweep, on V = k_v v + c_v
             A = 0.5 / accel
-            S_now = share * h - A * v_now * v_now - K * abs(v_now)
-            C = share * h - (dt * toward if m == REF else 0.0) - decay(S_now, gamma, dt) * S_now
+            K = lag + max(toward, 0.0) / accel
+            S_now = h - A * v_now * v_now - K * abs(v_now)
+            C = h - dt * toward - decay(S_now, gamma, dt) * S_now
             for a_end in (a_lo, a_hi):
                 s_lo, s_hi = stopping_interval(A, K, dt * a_end, C)
                 if s_lo > s_hi:                 # no speed keeps room to stop: stand
@@ -235,6 +329,28 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                     lo, lo_by = s_lo, m
                 if s_hi < hi:
                     hi, hi_by = s_hi, m
+        elif braking:
+            # two followers keep their stop points apart (each braking to rest along its
+            # heading): stop_point_bound at both ends of this one's heading sweep
+            A = 0.5 / accel if accel > 0.0 else 0.0
+            off = 2.0 * D + margin + age * abs(vm)
+            m_stop = stop_travel(vm, A, lag, 0.0)
+            gap = (dx - m_stop * math.cos(tm), dy - m_stop * math.sin(tm))
+            r_now = stop_travel(v_now, A, lag, 0.0)
+            B_now = norm2(gap[0] + r_now * math.cos(th), gap[1] + r_now * math.sin(th)) - off
+            travel_hold = stop_travel(v_now, A, lag, dt)
+            w_e = k_w * w + c_w
+            for th_end in (th, th + w_e * dt):
+                e = (math.cos(th_end), math.sin(th_end))
+                g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
+                if g > PERPENDICULAR:
+                    s_lo = (stop_speed(rhs / g, A, lag, dt) - c_v) / k_v
+                    if s_lo > lo:
+                        lo, lo_by = s_lo, m
+                elif g < -PERPENDICULAR:
+                    s_hi = (stop_speed(rhs / g, A, lag, dt) - c_v) / k_v
+                    if s_hi < hi:
+                        hi, hi_by = s_hi, m
         if m == REF and R_bar > 0.0:
             # the range barrier: h = R_bar - margin - rho, the opening speed at most c_out
             br = c_out + toward
