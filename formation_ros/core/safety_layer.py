@@ -59,6 +59,8 @@ def own_parameters(sc):
     (robot_model.speed_lag))."""
     return frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period)
 
+# [m/s] a barrier that holds a robot below this holds it at a stand
+STAND_SPEED = 0.05
 # [rad/s per rad] a robot that stands turns to face along the line to the robot blocking it
 ESCAPE_GAIN = 5.0
 # [rad] the heading's uncertainty in a camera's frame beyond its turning (its noise)
@@ -200,6 +202,20 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, resp
     return lo, hi
 
 
+@jitable
+def align_time(base, th, nx, ny):
+    """How long a base at heading th takes to face along the line n (forwards or back):
+    a turn at alpha_max from rest and back to rest, 2 sqrt(err / alpha_max), or at
+    omega_max; 0 with neither limit."""
+    err = math.acos(min(1.0, abs(math.cos(th) * nx + math.sin(th) * ny)))
+    alpha, omega = base.limits[3], base.limits[1]
+    if alpha > 0.0:
+        return 2.0 * math.sqrt(err / alpha)
+    if omega > 0.0:
+        return err / omega
+    return 0.0
+
+
 @jitable(inline=True)
 def _bearings(theta, w, lag, nx, ny):
     """The least and greatest e . n over the headings the robot has while a command acts:
@@ -292,9 +308,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                 hi, hi_by = cap, m
         a_lo, a_hi = _bearings(th, k_w * w + c_w, dt, nx, ny)
         toward = vm * (math.cos(tm) * nx + math.sin(tm) * ny)   # m's speed along n
+        h_out = R_bar - margin - rho            # the range barrier's gap (with m = REF)
+        if age > 0.0:                           # both may be a frame's travel farther
+            h_out -= age * (abs(vm) + abs(v_now))
+        if braking:
+            # a base that must first turn to face along the line to the reference falls
+            # that long behind a reference driving away
+            h_out -= max(-toward, 0.0) * (align_time(base, th, nx, ny) + lag)
         if not braking:
             c_max = gamma * h if m == REF else 0.5 * gamma * h
-            c_out = gamma * (R_bar - margin - rho)
+            c_out = gamma * h_out
         else:
             # the closing speed decelerates at accel_max |e . n| at the least, none if the
             # sweep crosses the perpendicular
@@ -304,8 +327,8 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             own = max(-v_now * a_lo, -v_now * a_hi)         # its own share of the closing
             # the reference never yields: the follower takes all of it
             c_max = closing_bound(h, toward + own, a_e, lag, gamma, dt)
-            c_out = closing_bound(R_bar - margin - rho, -toward - min(
-                -v_now * a_lo, -v_now * a_hi), a_e, lag, gamma, dt)
+            c_out = closing_bound(h_out, -toward - min(-v_now * a_lo, -v_now * a_hi), a_e,
+                                  lag, gamma, dt)
         if m == REF or not braking:
             # the closing speed toward m at most c_max (of two followers: this one's own
             # half): a V >= b on the base's V = k_v v + c_v
@@ -362,17 +385,24 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         return v, w, -1, False
     if lo > hi:                     # no v meets them all: stand (it approaches no one)
         if braking and lo_by >= 0:
-            # and turn in place (which moves no body) to face along the line to the robot
-            # that blocks it, from where a speed takes it away: beside that robot, on the
-            # nominal omega, a unicycle would stand there for good
-            held = heard.held[lo_by]
-            err = math.atan2(y - held[1], x - held[0]) - th
-            err = (err + 0.5 * math.pi) % math.pi - 0.5 * math.pi     # ahead or behind
-            return 0.0, ESCAPE_GAIN * err, lo_by, True
+            return 0.0, _escape_turn(heard.held[lo_by], x, y, th), lo_by, True
         return 0.0, w, lo_by, True
-    if v < lo:
-        return lo, w, lo_by, False
-    return hi, w, hi_by, False
+    v_f, by = (lo, lo_by) if v < lo else (hi, hi_by)
+    if braking and abs(v_f) < STAND_SPEED:
+        # held at a stand all the same (beside the robot, facing across the line to it):
+        # turn as a robot that no speed serves
+        return v_f, _escape_turn(heard.held[by], x, y, th), by, False
+    return v_f, w, by, False
+
+
+@jitable
+def _escape_turn(held, x, y, th):
+    """The turn rate of a robot at a stand that faces along the line to the robot ``held``
+    blocking it (ahead or behind, the nearer), from where a speed takes it away: beside that
+    robot, on the nominal omega, a base would stand there for good."""
+    err = math.atan2(y - held[1], x - held[0]) - th
+    err = (err + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+    return ESCAPE_GAIN * err
 
 
 @jitable(inline=True)
