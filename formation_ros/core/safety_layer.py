@@ -160,6 +160,22 @@ def stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt):
 
 
 @jitable
+def stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A, lag):
+    """Of this follower (at x, y, th where its command acts, at speed v_now) and the
+    follower ``held`` (moved on ``ahead`` at its heard velocity): (the gap from that one's
+    stop point to this one's position, the stop-point barrier's offset, B now). The offset
+    is the bodies' 2 D + margin and the other's travel in a camera frame's age."""
+    vm, tm = held[3], held[2]
+    m_stop = stop_travel(vm, A, lag, 0.0)
+    gx = x - held[0] - (vm * ahead + m_stop) * math.cos(tm)
+    gy = y - held[1] - (vm * ahead + m_stop) * math.sin(tm)
+    r_now = stop_travel(v_now, A, lag, 0.0)
+    off = 2.0 * D + margin + age * abs(vm)
+    B_now = norm2(gx + r_now * math.cos(th), gy + r_now * math.sin(th)) - off
+    return (gx, gy), off, B_now
+
+
+@jitable
 def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, response, gamma,
                 dt):
     """The turn rates (lo, hi) of the base over the next step that keep each stop-point
@@ -176,19 +192,14 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, resp
         V_brake = math.copysign(max(abs(c_v), abs(v_now) - accel * dt), v_now) \
             if abs(c_v) < abs(v_now) else c_v
     travel = stop_travel(V_brake, A, lag, dt)
-    r_now = stop_travel(v_now, A, lag, 0.0)
     e0, e1 = math.cos(th), math.sin(th)
     lo, hi = -math.inf, math.inf
     for m in range(len(heard.held)):
         if m == n or m == REF or not heard_fresh(heard, m):
             continue
-        held = heard.held[m]
-        vm, tm = held[3], held[2]
-        m_stop = stop_travel(vm, A, lag, 0.0)
-        gx = x - held[0] - vm * math.cos(tm) * ahead - m_stop * math.cos(tm)
-        gy = y - held[1] - vm * math.sin(tm) * ahead - m_stop * math.sin(tm)
-        off = 2.0 * D + margin + age * abs(vm)
-        B_now = norm2(gx + r_now * e0, gy + r_now * e1) - off
+        gap, off, B_now = stop_point_gap(x, y, th, v_now, heard.held[m], ahead, D, margin,
+                                         age, A, lag)
+        gx, gy = gap
         sx, sy = gx + travel * e0, gy + travel * e1
         dist = norm2(sx, sy)
         if dist == 0.0:
@@ -356,13 +367,10 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # two followers keep their stop points apart (each braking to rest along its
             # heading): stop_point_bound at both ends of this one's heading sweep
             A = 0.5 / accel if accel > 0.0 else 0.0
-            off = 2.0 * D + margin + age * abs(vm)
-            m_stop = stop_travel(vm, A, lag, 0.0)
-            gap = (dx - m_stop * math.cos(tm), dy - m_stop * math.sin(tm))
-            r_now = stop_travel(v_now, A, lag, 0.0)
-            B_now = norm2(gap[0] + r_now * math.cos(th), gap[1] + r_now * math.sin(th)) - off
-            travel_hold = stop_travel(v_now, A, lag, dt)
+            gap, off, B_now = stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A,
+                                             lag)
             w_e = k_w * w + c_w
+            travel_hold = stop_travel(v_now, A, lag, dt)
             for th_end in (th, th + w_e * dt):
                 e = (math.cos(th_end), math.sin(th_end))
                 g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
