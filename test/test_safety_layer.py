@@ -10,7 +10,7 @@ from formation_ros.core.disturbance import InFlight, delayed_command
 from formation_ros.core.hold import Heard
 from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.limits import Limits
-from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step
+from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step, speed_lag
 from formation_ros.core.safety_layer import closing_bound, speed_barrier, stopping_interval
 
 D, MARGIN, GAMMA, R_BAR = 2.25, 0.25, 4.0, 60.0
@@ -175,3 +175,94 @@ def test_barriers_that_exclude_each_other_make_the_robot_stand():
     v, w, by, stood = filtered(3.0, 0.2, 1, (4.6, 0.0, 0.0), 0, [0.0] * 3, held, 0.0,
                                     1.0, D, R_BAR, MARGIN, GAMMA, DT, [], 0)
     assert stood and v == 0.0 and w == 0.2 and by >= 0
+
+
+def diff_drive_base(tau=0.1):
+    """A differential drive of condition (b) of docs/real_bases.md: wheel base 4 m, wheels
+    at most 20 m/s, a motor lag tau, accel_max 20, alpha_max 40."""
+    own = [()] * len(MODEL_CODES)
+    own[MODEL_CODES['diff_drive']] = (4.0, 20.0, tau)
+    return Base(MODEL_CODES['diff_drive'], Limits(0.0, 0.0, 20.0, 40.0), tuple(own))
+
+
+@pytest.mark.parametrize('world', ['accel limits', 'diff drive with a lag'])
+def test_no_two_bodies_within_2D_under_adversarial_commands_on_limited_bases(world):
+    base = LIMITED if world == 'accel limits' else diff_drive_base()
+    worst = min(closest_approach(seed, 0, world=base) for seed in range(8))
+    assert worst > 2 * D
+
+
+@pytest.mark.parametrize('world', ['accel limits', 'diff drive with a lag'])
+def test_a_follower_behind_another_in_a_train_is_not_held_off_its_slot(world):
+    """Follower 2 8 m behind follower 1 (the slots of twelve_followers), both at 5 m/s along
+    the line, the reference far ahead: asked for 5.5 m/s to close 0.5 m, it may speed up.
+    The former any-path form (each on half the gap for its own stop) held it to 5.0 m/s
+    there, a steady 0.5 m behind its slot (1.5 m with a 0.1 s lag)."""
+    base = LIMITED if world == 'accel limits' else diff_drive_base()
+    lag = speed_lag(base, DT)
+    held = [[4.0, 30.0, math.pi / 2, 5.0], [4.0, 0.0, math.pi / 2, 5.0],
+            [4.0, -8.5, math.pi / 2, 5.0]]
+    v, _, _, stood = speed_barrier((5.5, 0.0), (2, (4.0, -8.5, math.pi / 2), 5.0),
+                                   Heard([0.0] * 3, held, 1.0, 0.0), InFlight([], 0), D,
+                                   (MARGIN, GAMMA, R_BAR), DT, base, 0.0, lag)
+    assert not stood and v > 5.0 + (0.005 if world == 'accel limits' else 0.0)
+
+
+def test_braking_hardest_always_keeps_a_followers_half_of_the_stop_point_barrier():
+    """Random pairs of followers under accel limits, h >= 0: braking hardest (the speed one
+    step of accel_max nearer rest) meets every bound the other follower sets, to within the
+    stop point's own step back under it (accel_max dt^2 / 2: 5% of a step's speed change
+    allowed here)."""
+    rng = random.Random(5)
+    for _ in range(300):
+        me = (0.0, 0.0, rng.uniform(-math.pi, math.pi))
+        v_now = rng.uniform(-12.0, 12.0)
+        ang, dist = rng.uniform(-math.pi, math.pi), rng.uniform(2 * D + MARGIN, 20.0)
+        held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, me[2], v_now],
+                [dist * math.cos(ang), dist * math.sin(ang), rng.uniform(-math.pi, math.pi),
+                 rng.uniform(-12.0, 12.0)]]
+        v, _, by, stood = speed_barrier((0.0, 0.0), (1, me, v_now),
+                                        Heard([0.0] * 3, held, 1.0, 0.0), InFlight([], 0),
+                                        D, (MARGIN, GAMMA, 1000.0), DT, LIMITED)
+        brake = math.copysign(max(abs(v_now) - 20.0 * DT, 0.0), v_now)
+        if by == 2:
+            assert not stood and (abs(v) <= abs(brake) + 0.05 * 20.0 * DT or v * v_now <= 0.0)
+
+
+def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
+    """Follower 1 at 12 m/s heading north, follower 2 standing 7 m to its north-west: turning
+    left (toward it) at 4 rad/s is cut, turning right passes, and without limits (where the
+    body, not a stop point, is what the barrier keeps) the turn is left alone."""
+    held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 12.0],
+            [-4.0, 9.0, math.pi / 2, 0.0]]
+    rest = ((1, (0.0, 0.0, math.pi / 2), 12.0), Heard([0.0] * 3, held, 1.0, 0.0),
+            InFlight([], 0), D, (MARGIN, GAMMA, 1000.0), DT)
+    assert speed_barrier((12.0, 4.0), *rest, LIMITED)[1] < 4.0
+    assert speed_barrier((12.0, -4.0), *rest, LIMITED)[1] == -4.0
+    assert speed_barrier((12.0, 4.0), *rest, UNICYCLE)[1] == 4.0
+
+
+def test_under_a_camera_a_robot_in_the_margin_may_still_drive_away():
+    """Two followers 4.575 m apart (inside 2 D + margin, as a drawn start can be), facing
+    away from each other, poses 83 ms old: driving on (away) passes; facing the other, it
+    stands. The former cap on |v| on every heading stood both for good."""
+    held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, 0.0, 0.0], [-4.575, 0.0, 0.0, 0.0]]
+    rest = (Heard([0.0] * 3, held, 1.0, 0.0), InFlight([], 0), D, (MARGIN, GAMMA, 1000.0),
+            DT, UNICYCLE, 0.083)
+    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, 0.0), 0.0), *rest)[0] == 3.0
+    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, math.pi), 0.0), *rest)[0] <= 0.0
+
+
+def test_a_follower_facing_across_the_line_to_a_reference_driving_away_opens_slower():
+    """Under limits, a follower 20 m behind the reference (R_bar 25) that drives away from it:
+    facing along the line it may back off faster than facing across it (it must turn before
+    it can follow the reference)."""
+    held = [[0.0, 20.0, math.pi / 2, 5.0], [0.0, 0.0, 0.0, 0.0]]
+    along = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0),
+                          Heard([0.0] * 2, held, 1.0, 0.0), InFlight([], 0), D,
+                          (MARGIN, GAMMA, 25.0), DT, LIMITED)[0]
+    held[1][2] = math.pi / 2 - 1.2
+    across = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2 - 1.2), 0.0),
+                           Heard([0.0] * 2, held, 1.0, 0.0), InFlight([], 0), D,
+                           (MARGIN, GAMMA, 25.0), DT, LIMITED)[0]
+    assert -10.0 < along < 0.0 and along < across <= 0.0

@@ -20,25 +20,40 @@ reference closes in while another robot blocks the way) the robot stands (v = 0:
 motion then brings it nearer no one) and says so (a 'filter_stop' episode).
 
 A base that cannot change its speed at once (an acceleration limit ``accel_max``, a motor
-lag: the model's response) needs room to change it: each barrier then holds on the
-braking-distance barrier of the closing speed c = -d rho/dt (Wang, Ames, Egerstedt 2017, for
-a base that decelerates the closing at a_e = accel_max |e_i . n_ij| after a lag tau):
+lag tau: the model's response) needs room to change it. Against the reference (which does
+not filter) the follower takes all, on the braking-distance barrier of the closing speed
+c = -d rho/dt (Wang, Ames, Egerstedt 2017, for a base that decelerates the closing at
+a_e = accel_max |e_i . n_ij| after the lag):
 
-    H = h - c+ tau - c+^2 / (2 a_e),   H(next) >= (1 - gamma dt) H,
+    H = h - c+ tau - c+^2 / (2 a_e),   H(next) >= (1 - gamma dt) H
 
-which over one step bounds the next closing speed, c' <= c_max (``closing_bound``): still a
-half-line of v. The closing speed changes with the heading too, which omega turns faster
-than the base can brake; so with an acceleration limit each robot also keeps room to stop
-on any path, the stopping barrier (``stopping_interval``)
+(``closing_bound``: a bound on the next closing speed, a half-line of v), and with an
+acceleration limit on room to stop on any path, since the heading turns faster than the
+base brakes (``stopping_interval``, concave in the next v: an interval of it):
 
-    S = h - v^2 / (2 accel_max) - |v| (tau + c_m+ / accel_max),   S(next) >= (1 - gamma dt) S
+    S = h - v^2 / (2 accel_max) - |v| (tau + c_r+ / accel_max),   S(next) >= (1 - gamma dt) S
 
-(c_m+ the reference's speed toward the follower while it brakes; of two followers each
-keeps half of h), concave in the next v: an interval of it. A braking barrier already below
-zero (in the margin) may not fall further but need not rise at once (``decay``). A robot
-that no speed serves stands and turns in place to face along the line to the robot that
-blocks it (from there a speed takes it away). Without limits or lag all of this is the
-barrier above, bit for bit.
+(c_r+ the reference's speed toward the follower while it brakes). Two followers keep their
+stop points apart: each braking to rest along its heading travels l(v) = tau v + v |v| /
+(2 accel_max) (``stop_travel``), and B = |s_i - s_j| - 2 D - margin on the stop points
+s = p + l e. Braking hardest leaves a stop point where it is, so the decay's slack
+(1 - gamma dt) B is split in halves that either can always keep (``stop_point_bound``: B is
+convex in l, its tangent a lower bound, so a half-line of l, one of v). Two robots abreast
+in a train then keep their slots (the any-path form, each on half of h, held a follower
+behind another 0.5 m off its slot at 5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for
+good). Braking does not move a stop point sideways; steering does, so the layer bounds
+omega too: a robot may not turn its stop point into another's faster than its half of the
+slack allows when it brakes hardest (``steer_bound``, the heading's tangent).
+
+A barrier below zero (in the margin) may not fall further but need not rise at once
+(``decay``). A robot that no speed serves, or that the barriers hold at a stand, turns in
+place to face along the line to the robot that holds it (from there a speed takes it away).
+Theorem 1's range barrier, with limits, takes the reference's travel away while the
+follower turns to face along the line to it (``align_time``). Under a camera a gap shrinks
+by the other's travel in a frame's age, the range's by both robots', and the robot goes no
+faster toward another, on any heading it may have had in that age, than its share of the
+gap covers in it. Without limits, lag or camera all of this is the barrier above, bit for
+bit.
 """
 
 import math
