@@ -47,6 +47,7 @@ from .camera import camera_of, frame_age
 from .collision import REF
 from .hold import heard_fresh
 from .jit import jitable, norm2
+from .kinematics import TWO_PI
 from .robot_model import base_of, model_predict, model_response, speed_lag
 
 NAME = 'speed_barrier'
@@ -65,6 +66,10 @@ ESCAPE_GAIN = 5.0
 HEADING_SLACK = 0.05
 # a bearing this close to perpendicular gives no bound on v (the robot cannot change rho)
 PERPENDICULAR = 1e-9
+# [rad] how far outside a heading's sweep a bearing must be for _bearings to skip its
+# atan2: its e . n then misses cos(arc / 2) by at least ~1e-13, far above the ~1e-15 of
+# the rounding in either test, so the skip never changes a result
+BEARING_SLACK = 1e-6
 
 
 @jitable(inline=True)
@@ -182,9 +187,10 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, resp
             continue
         held = heard.held[m]
         vm, tm = held[3], held[2]
+        ctm, stm = math.cos(tm), math.sin(tm)
         m_stop = stop_travel(vm, A, lag, 0.0)
-        gx = x - held[0] - vm * math.cos(tm) * ahead - m_stop * math.cos(tm)
-        gy = y - held[1] - vm * math.sin(tm) * ahead - m_stop * math.sin(tm)
+        gx = x - held[0] - vm * ctm * ahead - m_stop * ctm
+        gy = y - held[1] - vm * stm * ahead - m_stop * stm
         off = 2.0 * D + margin + age * abs(vm)
         B_now = norm2(gx + r_now * e0, gy + r_now * e1) - off
         sx, sy = gx + travel * e0, gy + travel * e1
@@ -200,21 +206,48 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, resp
     return lo, hi
 
 
+@jitable
+def turn_mod(x):
+    """x % (2 pi), Python's float modulo bit for bit, without its fmod when |x| < 2 pi
+    (fmod then returns x itself, so the modulo is x or x + 2 pi): the bearings' test
+    takes two a robot heard a step."""
+    if 0.0 < x < TWO_PI:
+        return x
+    if -TWO_PI < x < 0.0:
+        return x + TWO_PI
+    return x % TWO_PI
+
+
 @jitable(inline=True)
-def _bearings(theta, w, lag, nx, ny):
-    """The least and greatest e . n over the headings the robot has while a command acts:
-    theta to theta + omega lag."""
-    a1 = math.cos(theta) * nx + math.sin(theta) * ny
-    a2 = math.cos(theta + w * lag) * nx + math.sin(theta + w * lag) * ny
+def _sweep(theta, w, lag):
+    """The headings the robot has while a command acts, theta to theta + omega lag, as
+    _bearings reads them: (cos, sin) at both ends, the arc's start, its length, and the
+    cosine of half of it and BEARING_SLACK (-inf when that passes pi). The same for every
+    robot heard: taken once a step, not once a robot (their sines were most of the
+    filter's time)."""
+    end = theta + w * lag
+    arc = abs(w * lag)
+    half = 0.5 * arc + BEARING_SLACK
+    return ((math.cos(theta), math.sin(theta)), (math.cos(end), math.sin(end)),
+            min(theta, end), arc, math.cos(half) if half < math.pi else -math.inf)
+
+
+@jitable(inline=True)
+def _bearings(sweep, nx, ny):
+    """The least and greatest e . n over the headings of ``sweep`` (_sweep)."""
+    (c1, s1), (c2, s2), start, arc, near = sweep
+    a1 = c1 * nx + s1 * ny
+    a2 = c2 * nx + s2 * ny
     lo, hi = min(a1, a2), max(a1, a2)
-    sweep = abs(w * lag)
-    if sweep > 0.0:
-        # the bearing of n (e . n = 1) or its opposite (-1) inside the swept arc
-        start = min(theta, theta + w * lag)
-        rel = (math.atan2(ny, nx) - start) % (2.0 * math.pi)
-        if rel <= sweep:
+    # the bearing of n (e . n = 1) or its opposite (-1) inside the swept arc. Inside, n is
+    # within half the arc of an end, where e . n >= cos(arc / 2); an end's e . n below
+    # ``near`` is that much further off than the rounding of either test, so the atan2
+    # (the dearest part of the filter's pairs) is taken only when it can find n inside
+    if arc > 0.0 and (hi >= near or -lo >= near):
+        rel = turn_mod(math.atan2(ny, nx) - start)
+        if rel <= arc:
             hi = 1.0
-        if (rel + math.pi) % (2.0 * math.pi) <= sweep:
+        if turn_mod(rel + math.pi) <= arc:
             lo = -1.0
     return lo, hi
 
@@ -263,6 +296,15 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         elif w_e > w_hi:
             w_e = w_hi
         w = (w_e - c_w) / k_w
+    # the headings of this step, the same against every robot heard (_sweep): its own
+    # step, and under a camera every heading it may have had since its pose was taken
+    # (turning at its rate, and the heading's noise)
+    w_e = k_w * w + c_w
+    turn = _sweep(th, w_e, dt)
+    seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
+    if age > 0.0:
+        span = abs(w_e) * age + HEADING_SLACK
+        seen = _sweep(th - span, 2.0 * span, 1.0)
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(heard.held)):
@@ -270,8 +312,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             continue
         held = heard.held[m]
         vm, tm = held[3], held[2]
-        dx = x - held[0] - vm * math.cos(tm) * ahead
-        dy = y - held[1] - vm * math.sin(tm) * ahead
+        ctm, stm = math.cos(tm), math.sin(tm)
+        dx = x - held[0] - vm * ctm * ahead
+        dy = y - held[1] - vm * stm * ahead
         rho = norm2(dx, dy)
         if rho == 0.0:
             continue
@@ -284,18 +327,18 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # its rate, and the heading's noise)
             h -= age * abs(vm)
             cap = max((1.0 if m == REF else 0.5) * h, 0.0) / age
-            span = abs(k_w * w + c_w) * age + HEADING_SLACK
-            u_lo, u_hi = _bearings(th - span, 2.0 * span, 1.0, nx, ny)
+            u_lo, u_hi = _bearings(seen, nx, ny)
             if u_hi > 0.0 and -cap > lo:        # backwards would close in
                 lo, lo_by = -cap, m
             if u_lo < 0.0 and cap < hi:         # forwards would close in
                 hi, hi_by = cap, m
-        a_lo, a_hi = _bearings(th, k_w * w + c_w, dt, nx, ny)
-        toward = vm * (math.cos(tm) * nx + math.sin(tm) * ny)   # m's speed along n
+        a_lo, a_hi = _bearings(turn, nx, ny)
+        toward = vm * (ctm * nx + stm * ny)     # m's speed along n
+        c_max, c_out = 0.0, 0.0
         if not braking:
             c_max = gamma * h if m == REF else 0.5 * gamma * h
             c_out = gamma * (R_bar - margin - rho)
-        else:
+        elif m == REF:              # (of two followers the stop points' barrier bounds v)
             # the closing speed decelerates at accel_max |e . n| at the least, none if the
             # sweep crosses the perpendicular
             a_e = (accel if accel > 0.0 else math.inf) * (
@@ -335,13 +378,11 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             A = 0.5 / accel if accel > 0.0 else 0.0
             off = 2.0 * D + margin + age * abs(vm)
             m_stop = stop_travel(vm, A, lag, 0.0)
-            gap = (dx - m_stop * math.cos(tm), dy - m_stop * math.sin(tm))
+            gap = (dx - m_stop * ctm, dy - m_stop * stm)
             r_now = stop_travel(v_now, A, lag, 0.0)
-            B_now = norm2(gap[0] + r_now * math.cos(th), gap[1] + r_now * math.sin(th)) - off
+            B_now = norm2(gap[0] + r_now * turn[0][0], gap[1] + r_now * turn[0][1]) - off
             travel_hold = stop_travel(v_now, A, lag, dt)
-            w_e = k_w * w + c_w
-            for th_end in (th, th + w_e * dt):
-                e = (math.cos(th_end), math.sin(th_end))
+            for e in (turn[0], turn[1]):       # at th and th + w_e dt
                 g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
                 if g > PERPENDICULAR:
                     s_lo = (stop_speed(rhs / g, A, lag, dt) - c_v) / k_v
