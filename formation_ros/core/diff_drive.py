@@ -58,7 +58,9 @@ def lag_factors(dt, tau):
     return 1.0 - (tau / dt) * (1.0 - e), 1.0 - e
 
 
-@jitable
+# inlined: in a loop of steps (the barriers' commands in flight) its exponential is then
+# taken once (robot_model.model_predict_flight)
+@jitable(inline=True)
 def step(pose, trig, u, u_prev, dt, limits, own):
     """(next pose, its heading's (cos, sin), the speed the base ends the step with,
     accepted) for the command ``u`` from the speed ``u_prev`` (module docstring)."""

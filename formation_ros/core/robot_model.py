@@ -72,9 +72,24 @@ model_step = dispatch(
 
 @jitable
 def model_predict(base, pose, trig, u, u_prev, dt):
-    """model_step for a prediction (the lookahead's rollouts, the barriers' commands in
-    flight): the same step, compiled once rather than inlined at every caller."""
+    """model_step for a prediction (the lookahead's rollouts): the same step, compiled once
+    rather than inlined at every caller."""
     return model_step(base, pose, trig, u, u_prev, dt)
+
+
+@jitable
+def model_predict_flight(base, pose, trig, u_prev, flight, dt):
+    """(pose, (cos, sin) of its heading, the base's speed) after the commands in flight
+    (``flight``: the ring ``sent`` and its oldest entry ``first``), each stepped by
+    model_step in the order they act (the barriers' prediction). One function with the
+    model's step inlined into its loop: what is the same at every step (the motor lag's
+    exponential) is then taken once, not once a command (20 a step under a 20 ms delay)."""
+    sent, first = flight
+    nd = len(sent)
+    for i in range(nd):
+        u = sent[(first + i) % nd]
+        pose, trig, u_prev, _ = model_step(base, pose, trig, (u[0], u[1]), u_prev, dt)
+    return pose, trig, u_prev
 
 
 model_fit = dispatch(

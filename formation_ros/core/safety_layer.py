@@ -48,7 +48,7 @@ from .collision import REF
 from .hold import heard_fresh
 from .jit import jitable, norm2
 from .kinematics import TWO_PI
-from .robot_model import base_of, model_predict, model_response, speed_lag
+from .robot_model import base_of, model_predict_flight, model_response, speed_lag
 
 NAME = 'speed_barrier'
 PARAMETERS = {}
@@ -271,13 +271,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
-    sent, first = flight
-    nd = len(sent)
+    nd = len(flight[0])
     pose, trig = (own[0], own[1], own[2]), (math.cos(own[2]), math.sin(own[2]))
-    u_prev = (me[2], w)
-    for i in range(nd):             # the commands in flight, in the order they act
-        u = sent[(first + i) % nd]
-        pose, trig, u_prev, _ = model_predict(base, pose, trig, (u[0], u[1]), u_prev, dt)
+    pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], w), flight, dt)
     x, y, th = pose
     k_v, c_v, k_w, c_w = model_response(base, u_prev, dt)
     accel = base.limits[2]
