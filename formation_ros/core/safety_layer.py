@@ -218,7 +218,7 @@ def turn_mod(x):
     return x % TWO_PI
 
 
-@jitable(inline=True)
+@jitable
 def _sweep(theta, w, lag):
     """The headings the robot has while a command acts, theta to theta + omega lag, as
     _bearings reads them: (cos, sin) at both ends, the arc's start, its length, and the
@@ -232,7 +232,7 @@ def _sweep(theta, w, lag):
             min(theta, end), arc, math.cos(half) if half < math.pi else -math.inf)
 
 
-@jitable(inline=True)
+@jitable
 def _bearings(sweep, nx, ny):
     """The least and greatest e . n over the headings of ``sweep`` (_sweep)."""
     (c1, s1), (c2, s2), start, arc, near = sweep
@@ -328,13 +328,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                 lo, lo_by = -cap, m
             if u_lo < 0.0 and cap < hi:         # forwards would close in
                 hi, hi_by = cap, m
-        a_lo, a_hi = _bearings(turn, nx, ny)
-        toward = vm * (ctm * nx + stm * ny)     # m's speed along n
-        c_max, c_out = 0.0, 0.0
+        # of two followers under braking the stop points' barrier alone bounds v: their
+        # bearings over the step and closing speeds are not read
+        a_lo, a_hi, toward, c_max, c_out = 0.0, 0.0, 0.0, 0.0, 0.0
+        if m == REF or not braking:
+            a_lo, a_hi = _bearings(turn, nx, ny)
+            toward = vm * (ctm * nx + stm * ny)     # m's speed along n
         if not braking:
             c_max = gamma * h if m == REF else 0.5 * gamma * h
             c_out = gamma * (R_bar - margin - rho)
-        elif m == REF:              # (of two followers the stop points' barrier bounds v)
+        elif m == REF:
             # the closing speed decelerates at accel_max |e . n| at the least, none if the
             # sweep crosses the perpendicular
             a_e = (accel if accel > 0.0 else math.inf) * (
