@@ -62,7 +62,8 @@ from .camera import camera_of, frame_age
 from .collision import REF
 from .hold import heard_fresh
 from .jit import jitable, norm2
-from .robot_model import base_of, model_predict, model_response, speed_lag
+from .kinematics import TWO_PI
+from .robot_model import base_of, model_predict_flight, model_response, speed_lag
 
 NAME = 'speed_barrier'
 PARAMETERS = {}
@@ -82,6 +83,10 @@ ESCAPE_GAIN = 5.0
 HEADING_SLACK = 0.05
 # a bearing this close to perpendicular gives no bound on v (the robot cannot change rho)
 PERPENDICULAR = 1e-9
+# [rad] how far outside a heading's sweep a bearing must be for _bearings to skip its
+# atan2: its e . n then misses cos(arc / 2) by at least ~1e-13, far above the ~1e-15 of
+# the rounding in either test, so the skip never changes a result
+BEARING_SLACK = 1e-6
 
 
 @jitable(inline=True)
@@ -242,21 +247,48 @@ def align_time(base, th, nx, ny):
     return 0.0
 
 
-@jitable(inline=True)
-def _bearings(theta, w, lag, nx, ny):
-    """The least and greatest e . n over the headings the robot has while a command acts:
-    theta to theta + omega lag."""
-    a1 = math.cos(theta) * nx + math.sin(theta) * ny
-    a2 = math.cos(theta + w * lag) * nx + math.sin(theta + w * lag) * ny
+@jitable
+def turn_mod(x):
+    """x % (2 pi), Python's float modulo bit for bit, without its fmod when |x| < 2 pi
+    (fmod then returns x itself, so the modulo is x or x + 2 pi): the bearings' test
+    takes two a robot heard a step."""
+    if 0.0 < x < TWO_PI:
+        return x
+    if -TWO_PI < x < 0.0:
+        return x + TWO_PI
+    return x % TWO_PI
+
+
+@jitable
+def _sweep(theta, w, lag):
+    """The headings the robot has while a command acts, theta to theta + omega lag, as
+    _bearings reads them: (cos, sin) at both ends, the arc's start, its length, and the
+    cosine of half of it and BEARING_SLACK (-inf when that passes pi). The same for every
+    robot heard: taken once a step, not once a robot (their sines were most of the
+    filter's time)."""
+    end = theta + w * lag
+    arc = abs(w * lag)
+    half = 0.5 * arc + BEARING_SLACK
+    return ((math.cos(theta), math.sin(theta)), (math.cos(end), math.sin(end)),
+            min(theta, end), arc, math.cos(half) if half < math.pi else -math.inf)
+
+
+@jitable
+def _bearings(sweep, nx, ny):
+    """The least and greatest e . n over the headings of ``sweep`` (_sweep)."""
+    (c1, s1), (c2, s2), start, arc, near = sweep
+    a1 = c1 * nx + s1 * ny
+    a2 = c2 * nx + s2 * ny
     lo, hi = min(a1, a2), max(a1, a2)
-    sweep = abs(w * lag)
-    if sweep > 0.0:
-        # the bearing of n (e . n = 1) or its opposite (-1) inside the swept arc
-        start = min(theta, theta + w * lag)
-        rel = (math.atan2(ny, nx) - start) % (2.0 * math.pi)
-        if rel <= sweep:
+    # the bearing of n (e . n = 1) or its opposite (-1) inside the swept arc. Inside, n is
+    # within half the arc of an end, where e . n >= cos(arc / 2); an end's e . n below
+    # ``near`` is that much further off than the rounding of either test, so the atan2
+    # (the dearest part of the filter's pairs) is taken only when it can find n inside
+    if arc > 0.0 and (hi >= near or -lo >= near):
+        rel = turn_mod(math.atan2(ny, nx) - start)
+        if rel <= arc:
             hi = 1.0
-        if (rel + math.pi) % (2.0 * math.pi) <= sweep:
+        if turn_mod(rel + math.pi) <= arc:
             lo = -1.0
     return lo, hi
 
@@ -280,13 +312,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
-    sent, first = flight
-    nd = len(sent)
+    nd = len(flight[0])
     pose, trig = (own[0], own[1], own[2]), (math.cos(own[2]), math.sin(own[2]))
-    u_prev = (me[2], w)
-    for i in range(nd):             # the commands in flight, in the order they act
-        u = sent[(first + i) % nd]
-        pose, trig, u_prev, _ = model_predict(base, pose, trig, (u[0], u[1]), u_prev, dt)
+    pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], w), flight, dt)
     x, y, th = pose
     k_v, c_v, k_w, c_w = model_response(base, u_prev, dt)
     accel = base.limits[2]
@@ -305,6 +333,15 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         elif w_e > w_hi:
             w_e = w_hi
         w = (w_e - c_w) / k_w
+    # the headings of this step, the same against every robot heard (_sweep): its own
+    # step, and under a camera every heading it may have had since its pose was taken
+    # (turning at its rate, and the heading's noise)
+    w_e = k_w * w + c_w
+    turn = _sweep(th, w_e, dt)
+    seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
+    if age > 0.0:
+        span = abs(w_e) * age + HEADING_SLACK
+        seen = _sweep(th - span, 2.0 * span, 1.0)
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
     for m in range(len(heard.held)):
@@ -312,8 +349,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             continue
         held = heard.held[m]
         vm, tm = held[3], held[2]
-        dx = x - held[0] - vm * math.cos(tm) * ahead
-        dy = y - held[1] - vm * math.sin(tm) * ahead
+        ctm, stm = math.cos(tm), math.sin(tm)
+        dx = x - held[0] - vm * ctm * ahead
+        dy = y - held[1] - vm * stm * ahead
         rho = norm2(dx, dy)
         if rho == 0.0:
             continue
@@ -326,25 +364,28 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # its rate, and the heading's noise)
             h -= age * abs(vm)
             cap = max((1.0 if m == REF else 0.5) * h, 0.0) / age
-            span = abs(k_w * w + c_w) * age + HEADING_SLACK
-            u_lo, u_hi = _bearings(th - span, 2.0 * span, 1.0, nx, ny)
+            u_lo, u_hi = _bearings(seen, nx, ny)
             if u_hi > 0.0 and -cap > lo:        # backwards would close in
                 lo, lo_by = -cap, m
             if u_lo < 0.0 and cap < hi:         # forwards would close in
                 hi, hi_by = cap, m
-        a_lo, a_hi = _bearings(th, k_w * w + c_w, dt, nx, ny)
-        toward = vm * (math.cos(tm) * nx + math.sin(tm) * ny)   # m's speed along n
+        a_lo, a_hi, toward, c_max, c_out = 0.0, 0.0, 0.0, 0.0, 0.0
+        if m == REF or not braking:
+            # of two followers under braking the stop points' barrier alone bounds v:
+            # their bearings over the step and closing speeds are not read
+            a_lo, a_hi = _bearings(turn, nx, ny)
+            toward = vm * (ctm * nx + stm * ny)     # m's speed along n
         h_out = R_bar - margin - rho            # the range barrier's gap (with m = REF)
         if age > 0.0:                           # both may be a frame's travel farther
             h_out -= age * (abs(vm) + abs(v_now))
-        if braking:
+        if braking and m == REF:
             # a base that must first turn to face along the line to the reference falls
             # that long behind a reference driving away
             h_out -= max(-toward, 0.0) * (align_time(base, th, nx, ny) + lag)
         if not braking:
             c_max = gamma * h if m == REF else 0.5 * gamma * h
             c_out = gamma * h_out
-        else:
+        elif m == REF:
             # the closing speed decelerates at accel_max |e . n| at the least, none if the
             # sweep crosses the perpendicular
             a_e = (accel if accel > 0.0 else math.inf) * (
@@ -384,10 +425,8 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             A = 0.5 / accel if accel > 0.0 else 0.0
             gap, off, B_now = stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A,
                                              lag)
-            w_e = k_w * w + c_w
             travel_hold = stop_travel(v_now, A, lag, dt)
-            for th_end in (th, th + w_e * dt):
-                e = (math.cos(th_end), math.sin(th_end))
+            for e in (turn[0], turn[1]):       # at th and th + w_e dt
                 g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
                 if g > PERPENDICULAR:
                     s_lo = (stop_speed(rhs / g, A, lag, dt) - c_v) / k_v
