@@ -11,7 +11,14 @@ toward it (n is ahead of it on its path), and the room between them does not cov
 stopping displacements plus the next steps' travel:
 
     rho - 2 D - margin / 2 < b(v_n) + b(v_r) + (|v_n| + |v_r|) (tau + 2 dt),
-    b(v) = v^2 / (2 accel_max) + |v| tau
+    b(v) = v^2 / (2 accel_max) + |v| tau;
+
+and for Theorem 1, when n is behind the reference (which drives away from it) and the room
+left to R_bar does not cover the same, with n's speed away from the reference (a follower
+held at a stand by another, or turning to face the reference, falls behind a reference
+that does not wait):
+
+    R_bar - margin / 2 - rho < b(v_n away) + b(v_r) + (|v_n| + |v_r|) (tau + 2 dt).
 
 (tau the base's speed lag, from its model's response: safety_layer.py). Half the barrier
 filters' margin: the follower's own barrier acts first, the reference only when that does
@@ -76,13 +83,20 @@ def yield_for(obs, speeds, rules, was):
         rho = robot_distance(obs[n], obs[REF])
         if rho > rules.R_bar or rho == 0.0:
             continue
-        # ahead of the reference (on its path's side of it): only there does it come at n
-        if rules.v_path * (math.cos(thr) * (obs[n][0] - xr) +
-                           math.sin(thr) * (obs[n][1] - yr)) <= 0.0:
-            continue
         vn = speeds[n][0]
-        room = rho - 2.0 * rules.D - rules.margin - stopping_displacement(
-            vn, rules.accel, rules.lag) - b_r - (abs(vn) + vr) * (rules.lag + 2.0 * rules.dt)
+        travel = (abs(vn) + vr) * (rules.lag + 2.0 * rules.dt)
+        if rules.v_path * (math.cos(thr) * (obs[n][0] - xr) +
+                           math.sin(thr) * (obs[n][1] - yr)) > 0.0:
+            # ahead of the reference (on its path's side of it): it comes at n
+            room = rho - 2.0 * rules.D - rules.margin - stopping_displacement(
+                vn, rules.accel, rules.lag) - b_r - travel
+        else:
+            # behind it: the reference drives away from n, which must not fall beyond
+            # R_bar (Theorem 1) while it brakes its own speed away and the reference its
+            ux, uy = (xr - obs[n][0]) / rho, (yr - obs[n][1]) / rho
+            away = max(-vn * (math.cos(obs[n][2]) * ux + math.sin(obs[n][2]) * uy), 0.0)
+            room = rules.R_bar - rules.margin - rho - stopping_displacement(
+                away, rules.accel, rules.lag) - b_r - travel
         if room < best_room:
             best, best_room = n, room
     if (was < 0 and best_room < 0.0) or (was >= 0 and best_room < rules.margin):
