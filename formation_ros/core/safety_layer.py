@@ -196,8 +196,7 @@ def stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A, lag):
 
 
 @jitable
-def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, response, gamma,
-                dt):
+def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, c_v, gamma, dt):
     """The turn rates (lo, hi) of the base over the next step that keep each stop-point
     barrier of this follower (stop_point_bound) within its half when it brakes hardest:
     braking alone cannot move a stop point sideways, so a fast robot may not steer its stop
@@ -206,8 +205,7 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, resp
     x, y, th = me_pose
     accel = base.limits[2]
     A = 0.5 / accel if accel > 0.0 else 0.0
-    k_v, c_v = response[0], response[1]
-    V_brake = c_v
+    V_brake = c_v                   # the base's speed next step on a command of 0
     if accel > 0.0:
         V_brake = math.copysign(max(abs(c_v), abs(v_now) - accel * dt), v_now) \
             if abs(c_v) < abs(v_now) else c_v
@@ -324,7 +322,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     if braking and k_w != 0.0:
         # steer no faster toward another's stop point than braking can answer
         w_lo, w_hi = steer_bound(pose, v_now, heard, n, ahead, D, margin, age, base, lag,
-                                 (k_v, c_v), gamma, dt)
+                                 c_v, gamma, dt)
         w_e = k_w * w + c_w
         if w_lo > w_hi:
             w_e = 0.5 * (w_lo + w_hi)
