@@ -36,6 +36,7 @@ from .collision import REF, robot_distance
 from .events import K_REF_RESUME, K_REF_YIELD, emit
 from .jit import jitable
 from .robot_model import base_of, speed_lag
+from .safety_layer import stop_travel
 from .strategy import strategy_of
 
 
@@ -65,8 +66,9 @@ def yield_rules_of(sc):
 
 @jitable(inline=True)
 def stopping_displacement(v, accel, lag):
-    """How far a base at speed v goes while it brakes at accel after its lag."""
-    return 0.5 * v * v / accel + abs(v) * lag
+    """How far a base at speed v goes while it brakes at accel after its lag (the safety
+    layer's stop_travel, unsigned)."""
+    return abs(stop_travel(v, 0.5 / accel, lag, 0.0))
 
 
 @jitable

@@ -163,6 +163,13 @@ def stop_speed(travel, A, K, dt):
 
 
 @jitable
+def half_decayed(B_now, gamma, dt):
+    """The least stop-point barrier one follower of a pair may leave after its step: B now
+    less half of what decay lets it fall (the other follower spends the other half)."""
+    return 0.5 * (1.0 + decay(B_now, gamma, dt)) * B_now
+
+
+@jitable
 def stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt):
     """The stop-point barrier of two followers over one step of this one: B = |gap + l e| -
     off, l its stop_travel at heading e, gap from the other's stop point to this robot's
@@ -175,55 +182,53 @@ def stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt):
     if dist == 0.0:
         return 0.0, 0.0
     g = (sx * e[0] + sy * e[1]) / dist
-    target = 0.5 * (1.0 + decay(B_now, gamma, dt)) * B_now
-    return g, target - (dist - off) + g * travel_hold
+    return g, half_decayed(B_now, gamma, dt) - (dist - off) + g * travel_hold
 
 
 @jitable
-def stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A, lag):
-    """Of this follower (at x, y, th where its command acts, at speed v_now) and the
-    follower ``held`` (moved on ``ahead`` at its heard velocity): (the gap from that one's
-    stop point to this one's position, the stop-point barrier's offset, B now). The offset
-    is the bodies' 2 D + margin and the other's travel in a camera frame's age."""
-    vm, tm = held[3], held[2]
+def stop_point_gap(me, held, m_trig, ahead, body, brake):
+    """Of this follower (``me`` = x, y, cos and sin of its heading where its command acts,
+    its speed) and the follower ``held`` (``m_trig``: its heading's cos and sin; moved on
+    ``ahead`` at its heard velocity): (the gap from that one's stop point to this one's
+    position, the stop-point barrier's offset, B now). ``body`` = (2 D + margin, a camera
+    frame's age): the offset is the bodies' and the other's travel in that age; ``brake``
+    = (A, the speed lag) of stop_travel."""
+    x, y, c, s, v_now = me
+    A, lag = brake
+    vm = held[3]
     m_stop = stop_travel(vm, A, lag, 0.0)
-    gx = x - held[0] - (vm * ahead + m_stop) * math.cos(tm)
-    gy = y - held[1] - (vm * ahead + m_stop) * math.sin(tm)
+    gx = x - held[0] - (vm * ahead + m_stop) * m_trig[0]
+    gy = y - held[1] - (vm * ahead + m_stop) * m_trig[1]
     r_now = stop_travel(v_now, A, lag, 0.0)
-    off = 2.0 * D + margin + age * abs(vm)
-    B_now = norm2(gx + r_now * math.cos(th), gy + r_now * math.sin(th)) - off
+    off = body[0] + body[1] * abs(vm)
+    B_now = norm2(gx + r_now * c, gy + r_now * s) - off
     return (gx, gy), off, B_now
 
 
 @jitable
-def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, c_v, gamma, dt):
+def steer_bound(me, heard, n, ahead, body, brake, V_brake, gamma, dt):
     """The turn rates (lo, hi) of the base over the next step that keep each stop-point
-    barrier of this follower (stop_point_bound) within its half when it brakes hardest:
+    barrier of this follower (stop_point_bound; ``me``, ``body``, ``brake`` as
+    stop_point_gap's) within its half when it brakes hardest (to ``V_brake`` next step):
     braking alone cannot move a stop point sideways, so a fast robot may not steer its stop
     point into another's faster than the pair's slack allows (linear in the turn: the
     heading's tangent)."""
-    x, y, th = me_pose
-    accel = base.limits[2]
-    A = 0.5 / accel if accel > 0.0 else 0.0
-    V_brake = c_v                   # the base's speed next step on a command of 0
-    if accel > 0.0:
-        V_brake = math.copysign(max(abs(c_v), abs(v_now) - accel * dt), v_now) \
-            if abs(c_v) < abs(v_now) else c_v
-    travel = stop_travel(V_brake, A, lag, dt)
-    e0, e1 = math.cos(th), math.sin(th)
+    e0, e1 = me[2], me[3]
+    travel = stop_travel(V_brake, brake[0], brake[1], dt)
     lo, hi = -math.inf, math.inf
     for m in range(len(heard.held)):
         if m == n or m == REF or not heard_fresh(heard, m):
             continue
-        gap, off, B_now = stop_point_gap(x, y, th, v_now, heard.held[m], ahead, D, margin,
-                                         age, A, lag)
+        held = heard.held[m]
+        gap, off, B_now = stop_point_gap(me, held, (math.cos(held[2]), math.sin(held[2])),
+                                         ahead, body, brake)
         gx, gy = gap
         sx, sy = gx + travel * e0, gy + travel * e1
         dist = norm2(sx, sy)
         if dist == 0.0:
             continue
         g = travel * (-sx * e1 + sy * e0) / dist * dt      # dB per unit of turn rate
-        need = 0.5 * (1.0 + decay(B_now, gamma, dt)) * B_now - (dist - off)
+        need = half_decayed(B_now, gamma, dt) - (dist - off)
         if g > PERPENDICULAR:
             lo = max(lo, need / g)
         elif g < -PERPENDICULAR:
@@ -232,11 +237,11 @@ def steer_bound(me_pose, v_now, heard, n, ahead, D, margin, age, base, lag, c_v,
 
 
 @jitable
-def align_time(base, th, nx, ny):
-    """How long a base at heading th takes to face along the line n (forwards or back):
-    a turn at alpha_max from rest and back to rest, 2 sqrt(err / alpha_max), or at
-    omega_max; 0 with neither limit."""
-    err = math.acos(min(1.0, abs(math.cos(th) * nx + math.sin(th) * ny)))
+def align_time(base, e_n):
+    """How long a base whose heading has e . n = ``e_n`` takes to face along the line n
+    (forwards or back): a turn at alpha_max from rest and back to rest, 2 sqrt(err /
+    alpha_max), or at omega_max; 0 with neither limit."""
+    err = math.acos(min(1.0, abs(e_n)))
     alpha, omega = base.limits[3], base.limits[1]
     if alpha > 0.0:
         return 2.0 * math.sqrt(err / alpha)
@@ -319,10 +324,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     braking = accel > 0.0 or lag > 0.0
     v_now = u_prev[0]
     ahead = nd * dt
+    me_stop = (x, y, math.cos(th), math.sin(th), v_now)
+    body = (2.0 * D + margin, age)
+    brake = (0.5 / accel if accel > 0.0 else 0.0, lag)
     if braking and k_w != 0.0:
-        # steer no faster toward another's stop point than braking can answer
-        w_lo, w_hi = steer_bound(pose, v_now, heard, n, ahead, D, margin, age, base, lag,
-                                 c_v, gamma, dt)
+        # steer no faster toward another's stop point than braking can answer: braking
+        # hardest, the base's speed on a command of 0 within one step of accel_max
+        V_brake = c_v
+        if accel > 0.0:
+            V_brake = min(v_now + accel * dt, max(v_now - accel * dt, c_v))
+        w_lo, w_hi = steer_bound(me_stop, heard, n, ahead, body, brake, V_brake, gamma, dt)
         w_e = k_w * w + c_w
         if w_lo > w_hi:
             w_e = 0.5 * (w_lo + w_hi)
@@ -373,13 +384,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # their bearings over the step and closing speeds are not read
             a_lo, a_hi = _bearings(turn, nx, ny)
             toward = vm * (ctm * nx + stm * ny)     # m's speed along n
-        h_out = R_bar - margin - rho            # the range barrier's gap (with m = REF)
-        if age > 0.0:                           # both may be a frame's travel farther
-            h_out -= age * (abs(vm) + abs(v_now))
-        if braking and m == REF:
-            # a base that must first turn to face along the line to the reference falls
-            # that long behind a reference driving away
-            h_out -= max(-toward, 0.0) * (align_time(base, th, nx, ny) + lag)
+        h_out = 0.0
+        if m == REF:
+            h_out = R_bar - margin - rho        # the range barrier's gap
+            if age > 0.0:                       # both may be a frame's travel farther
+                h_out -= age * (abs(vm) + abs(v_now))
+            if braking:
+                # a base that must first turn to face along the line to the reference
+                # falls that long behind a reference driving away
+                h_out -= max(-toward, 0.0) * (align_time(
+                    base, turn[0][0] * nx + turn[0][1] * ny) + lag)
         if not braking:
             c_max = gamma * h if m == REF else 0.5 * gamma * h
             c_out = gamma * h_out
@@ -420,9 +434,8 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         elif braking:
             # two followers keep their stop points apart (each braking to rest along its
             # heading): stop_point_bound at both ends of this one's heading sweep
-            A = 0.5 / accel if accel > 0.0 else 0.0
-            gap, off, B_now = stop_point_gap(x, y, th, v_now, held, ahead, D, margin, age, A,
-                                             lag)
+            A = brake[0]
+            gap, off, B_now = stop_point_gap(me_stop, held, (ctm, stm), ahead, body, brake)
             travel_hold = stop_travel(v_now, A, lag, dt)
             for e in (turn[0], turn[1]):       # at th and th + w_e dt
                 g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
