@@ -11,7 +11,8 @@ from formation_ros.core.hold import Heard
 from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.limits import Limits
 from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step, speed_lag
-from formation_ros.core.safety_layer import closing_bound, speed_barrier, stopping_interval
+from formation_ros.core.safety_layer import (closing_bound, half_decayed, speed_barrier,
+                                             stop_point_gap, stop_travel, stopping_interval)
 
 D, MARGIN, GAMMA, R_BAR = 2.25, 0.25, 4.0, 60.0
 DT = 1e-3
@@ -209,24 +210,32 @@ def test_a_follower_behind_another_in_a_train_is_not_held_off_its_slot(world):
 
 
 def test_braking_hardest_always_keeps_a_followers_half_of_the_stop_point_barrier():
-    """Random pairs of followers under accel limits, h >= 0: braking hardest (the speed one
-    step of accel_max nearer rest) meets every bound the other follower sets, to within the
-    stop point's own step back under it (accel_max dt^2 / 2: 5% of a step's speed change
-    allowed here)."""
+    """Random pairs of followers under accel limits, h >= 0: braking hardest (one step of
+    accel_max nearer rest) leaves the stop-point barrier at its half of the decay's slack
+    or above, less the stop point's own step back under it, accel_max dt^2 / 2 (the module
+    docstring's bound: l(v - a dt) + dt (v - a dt) - l(v) = -a dt^2 / 2); and no such pair
+    makes the follower stand."""
     rng = random.Random(5)
+    A = 0.5 / LIMITED.limits[2]
+    step_back = 0.5 * LIMITED.limits[2] * DT * DT
     for _ in range(300):
-        me = (0.0, 0.0, rng.uniform(-math.pi, math.pi))
+        th = rng.uniform(-math.pi, math.pi)
         v_now = rng.uniform(-12.0, 12.0)
         ang, dist = rng.uniform(-math.pi, math.pi), rng.uniform(2 * D + MARGIN, 20.0)
-        held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, me[2], v_now],
-                [dist * math.cos(ang), dist * math.sin(ang), rng.uniform(-math.pi, math.pi),
-                 rng.uniform(-12.0, 12.0)]]
-        v, _, by, stood = speed_barrier((0.0, 0.0), (1, me, v_now),
+        other = [dist * math.cos(ang), dist * math.sin(ang), rng.uniform(-math.pi, math.pi),
+                 rng.uniform(-12.0, 12.0)]
+        held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, th, v_now], other]
+        _, _, by, stood = speed_barrier((0.0, 0.0), (1, (0.0, 0.0, th), v_now),
                                         Heard([0.0] * 3, held, 1.0, 0.0), InFlight([], 0),
                                         D, (MARGIN, GAMMA, 1000.0), DT, LIMITED)
-        brake = math.copysign(max(abs(v_now) - 20.0 * DT, 0.0), v_now)
-        if by == 2:
-            assert not stood and (abs(v) <= abs(brake) + 0.05 * 20.0 * DT or v * v_now <= 0.0)
+        assert not (stood and by == 2)
+        me = (0.0, 0.0, math.cos(th), math.sin(th), v_now)
+        gap, off, B_now = stop_point_gap(me, other, (math.cos(other[2]), math.sin(other[2])),
+                                         0.0, (2 * D + MARGIN, 0.0), (A, 0.0))
+        brake = math.copysign(max(abs(v_now) - LIMITED.limits[2] * DT, 0.0), v_now)
+        travel = stop_travel(brake, A, 0.0, DT)
+        B_brake = math.hypot(gap[0] + travel * me[2], gap[1] + travel * me[3]) - off
+        assert B_brake >= half_decayed(B_now, GAMMA, DT) - step_back - 1e-12
 
 
 def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
