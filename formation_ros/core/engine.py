@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from . import step
-from .camera import FRAME_FLOATS, camera_of, camera_start, frames_in_flight
+from .camera import FRAME_FLOATS, VIEW_FLOATS, Sight, camera_of, camera_start, frames_in_flight
 from .disturbance import noise_of
 from .events import EV_FLOATS, EV_INTS
 from .follower import C_PHASE, CTL_FLOATS, MONITOR_FLAGS, law_of
@@ -165,10 +165,12 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
         ev_n=np.zeros((S, 2), i8), traj_t=np.zeros((S, traj_rows)),
         traj=np.zeros((S, traj_rows, R, 3)), traj_mode=np.zeros((S, traj_rows, R), i8),
         yielding=np.full((S, 1), -1, i8), frames=np.zeros((S, R, in_flight, FRAME_FLOATS)),
-        latest=np.zeros((S, R, FRAME_FLOATS)), seen=np.zeros((S, R, 2)))
+        latest=np.zeros((S, R, FRAME_FLOATS)), prediction=np.zeros((S, R, VIEW_FLOATS)),
+        acted=np.zeros((S, R, in_flight, 2)), seen=np.zeros((S, R, 2)))
     for s in range(S):
+        sight = Sight(state.frames[s], state.latest[s], state.prediction[s], state.acted[s])
         for n in range(R):
-            camera_start(state.frames[s], state.latest[s], n, pose[s][n])
+            camera_start(sight, n, pose[s][n])
     return state
 
 

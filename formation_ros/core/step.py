@@ -20,13 +20,14 @@ the switching state (switching.py, ``roll`` the lookahead's scratch), the contro
 events, trajectory rows) and the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3),
 ``traj_mode`` (K, R), ``yielding`` (1,: the follower the reference yields for, -1 none:
 reference_yield.py), the camera's ``frames`` (R, frames in flight, FRAME_FLOATS), ``latest``
-(R, FRAME_FLOATS) and ``seen`` (R, 2: each robot's twist as the camera's last frame has it;
+(R, FRAME_FLOATS), ``prediction`` (R, VIEW_FLOATS: the view), ``acted`` (R, frames in flight, 2) (a
+camera.Sight) and ``seen`` (R, 2: each robot's twist as the camera's view has it;
 camera.py). A batch is the same SampleState with a leading sample axis.
 """
 
 import typing
 
-from .camera import Camera, camera_observe
+from .camera import Camera, Sight, camera_act, camera_observe
 from .collision import REF, heard_by, robot_distance
 from .disturbance import InFlight, Noise, delayed_command, observed_pose
 from .events import EventBuffers
@@ -101,6 +102,8 @@ class SampleState(typing.NamedTuple):
     yielding: object
     frames: object
     latest: object
+    prediction: object
+    acted: object
     seen: object
 
 
@@ -139,12 +142,13 @@ def _observe(obs, pose, noise, seed, k):
 def _look(prm, st, seed, k):
     """Every pose (and twist) as the graph reads it at step k, into ``st.obs`` (and
     ``st.seen``): the odometry of this step, or with a camera its last frame predicted to
-    now (camera.py)."""
+    now with the commands since (camera.py)."""
     if not prm.camera.on:
         _observe(st.obs, st.pose, prm.noise, seed, k)
         return
+    sight = Sight(st.frames, st.latest, st.prediction, st.acted)
     for n in range(len(st.pose)):
-        p, tw = camera_observe(prm.camera, st.frames, st.latest, n, _pose(st.pose, n),
+        p, tw = camera_observe(prm.camera, prm.base, sight, n, _pose(st.pose, n),
                                (st.applied[n][0], st.applied[n][1]), prm.noise, seed, k)
         st.obs[n][0] = p[0]
         st.obs[n][1] = p[1]
@@ -235,9 +239,11 @@ def _count(counts, res):
 @jitable(inline=True)
 def _move_robots(prm, st, k):
     """Every robot's command of step k, as late as the delay makes it, through its base's
-    model (robot_model.model_step)."""
+    model (robot_model.model_step); with a camera, the command the view is predicted with."""
     for n in range(len(st.pose)):
         sent = delayed_command(st.queue[n], k, (st.cmd[n][0], st.cmd[n][1]))
+        if prm.camera.on:
+            camera_act(Sight(st.frames, st.latest, st.prediction, st.acted), n, k, sent)
         nxt, cs, u, ok = model_step(prm.base, _pose(st.pose, n),
                                     (st.trig[n][0], st.trig[n][1]), sent,
                                     (st.applied[n][0], st.applied[n][1]), prm.dt)

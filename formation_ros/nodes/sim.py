@@ -20,8 +20,8 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
-from ..core.camera import (FRAME_FLOATS, camera_observe, camera_of, camera_start,
-                           frames_in_flight)
+from ..core.camera import (FRAME_FLOATS, VIEW_FLOATS, Sight, camera_act, camera_observe,
+                           camera_of, camera_start, frames_in_flight)
 from ..core.disturbance import delayed_command, observed_pose
 from ..core.robot_model import base_of, heading_trig, model_step
 from ..core.scenario import ScenarioError
@@ -66,13 +66,16 @@ class SimNode(Node):
         # the disturbances of the scenario (core/disturbance.py): noisy odometry, late commands
         self.noise = (sc.odom_noise[0], sc.odom_noise[1], sc.noise_seed)
         self.queue = {n: [[0.0, 0.0] for _ in range(sc.delay_steps)] for n in self.names}
-        # the camera (core/camera.py): frames on their way, the last arrived, per robot
+        # the camera (core/camera.py): frames on their way, the last arrived, its view, the
+        # commands that reached each base, per robot
         self.camera = camera_of(sc)
-        self.frames = [[[0.0] * FRAME_FLOATS for _ in range(frames_in_flight(self.camera))]
-                       for _ in self.names]
-        self.last_frame = [[0.0] * FRAME_FLOATS for _ in self.names]
+        ring = frames_in_flight(self.camera)
+        self.sight = Sight([[[0.0] * FRAME_FLOATS for _ in range(ring)] for _ in self.names],
+                           [[0.0] * FRAME_FLOATS for _ in self.names],
+                           [[0.0] * VIEW_FLOATS for _ in self.names],
+                           [[[0.0, 0.0] for _ in range(ring)] for _ in self.names])
         for i, n in enumerate(self.names):
-            camera_start(self.frames, self.last_frame, i, self.pose[n])
+            camera_start(self.sight, i, self.pose[n])
         self.k = 0
         self.started = False
         self.end = Future()         # done with the step count when the run is (spin on it)
@@ -190,11 +193,12 @@ class SimNode(Node):
 
     def observed(self, i, n):
         """Robot n's (pose, twist) as its odometry reports step k: the pose with the
-        noise, or with a camera its last frame predicted to now (core/camera.py)."""
+        noise, or with a camera its last frame predicted to now with the commands since
+        (core/camera.py)."""
         sxy, sth, seed = self.noise
         if not self.camera.on:
             return observed_pose(self.pose[n], sxy, sth, seed, self.k, i), self.applied[n]
-        return camera_observe(self.camera, self.frames, self.last_frame, i, self.pose[n],
+        return camera_observe(self.camera, self.base, self.sight, i, self.pose[n],
                               self.applied[n], (sxy, sth), seed, self.k)
 
     def publish_odometry(self, ns):
@@ -230,8 +234,10 @@ class SimNode(Node):
         self.in_process.append((ready, take, dict(after or {})))
 
     def integrate(self, commands):
-        for n in self.names:
+        for i, n in enumerate(self.names):
             sent = delayed_command(self.queue[n], self.k, commands[n])
+            if self.camera.on:
+                camera_act(self.sight, i, self.k, sent)
             self.pose[n], self.trig[n], self.applied[n], _ = model_step(
                 self.base, self.pose[n], self.trig[n], sent, self.applied[n], self.dt)
 
