@@ -16,7 +16,7 @@ import os
 import random
 
 from . import atomic
-from .core.metrics import formation_tolerances, yield_time
+from .core.metrics import formation_tolerances, unsettled_words, yield_time
 from .core.scenario import (ScenarioError, read_parameter_file, read_yaml_file,
                             scenario_from_parameters)
 
@@ -76,6 +76,32 @@ def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
     return samples, refused
 
 
+def batch_sample(folder, i, overrides=()):
+    """The Scenario of sample i of the batch written in ``folder``: the start the batch drew
+    (its file, overrides, seed and spreads, as summary.json has them) and the sample's
+    noise (noise_seed + i, as run_chunk gives it), to run it alone and look at it;
+    ``overrides`` (key, value) on top."""
+    import json
+    from .paths import resolve_config
+    where = os.path.join(folder, 'summary.json')
+    try:
+        with open(where, encoding='utf-8') as f:
+            summary = json.load(f)['summary']
+    except (OSError, ValueError, KeyError) as exc:
+        raise ScenarioError(f'{where}: not a batch\'s summary ({exc})') from None
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < summary['samples']:
+        raise ScenarioError(f"--sample: expected a sample of {folder}, 0 to "
+                            f"{summary['samples'] - 1}, got {i!r}")
+    flat = read_parameter_file(summary.get('config') or resolve_config(summary['scenario']))
+    flat.update(summary['overrides'])
+    draws = iter_draws(flat, summary['seed'], summary['spread_xy'], summary['spread_theta'])
+    for _ in range(i + 1):
+        cand, _ = next(draws)
+    cand['noise_seed'] = scenario_from_parameters(cand).noise_seed + i
+    cand.update(overrides)
+    return scenario_from_parameters(cand)
+
+
 def sample_row(i, names, start, res, duration):
     """The row of samples.csv of sample i (its start and its engine result; ``duration``
     the run's)."""
@@ -90,7 +116,7 @@ def sample_row(i, names, start, res, duration):
             'max_range': max(m['max_distance_from_reference'].values()),
             'within_range': m['within_range'], 'final_formation_error': fe,
             'converged': m['converged'], 'time_to_converge': m['time_to_converge'],
-            'deadlocked': m['deadlocked'],
+            'deadlocked': m['deadlocked'], 'why': unsettled_words(m['unsettled']),
             'filtered_steps': m['filtered_steps'], 'interventions': len(filtered),
             'control_effort': m['control_effort'], 'peak_speed': m['peak_speed'],
             'range_guards': sum(e['kind'] == 'range_guard' for e in res['event_dicts']),
@@ -233,6 +259,7 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
     contacts = sum(r['contact'] for r in rows)
     summary = {
         'scenario': flat.get('scenario', os.path.basename(path)), 'samples': n, 'seed': seed,
+        'config': os.path.abspath(path),
         'spread_xy': spread_xy, 'spread_theta': spread_theta, 'dt': sc.dt,
         'duration': sc.duration, 'refused_draws': refused, 'jobs': jobs, 'workers': workers,
         'scheduler': scheduler or 'local', 'D': sc.D, 'd': sc.d,

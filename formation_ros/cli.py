@@ -67,8 +67,24 @@ class _Interrupted(Exception):
     """Ctrl-C while a result was written, already said (write_result): exit 130."""
 
 
+def _run_scenario(args):
+    """The Scenario of ``formation run``: the file's, or with a batch folder and --sample
+    the start and noise that sample drew (batch.batch_sample), the --set, --dt and
+    --duration on top."""
+    batch = os.path.isfile(os.path.join(args.config, 'summary.json'))
+    if args.sample is None:
+        if batch:
+            raise UsageError(f'{args.config}: a batch folder; give --sample I to run one of '
+                             'its starts')
+        return _scenario(args)
+    if not batch:
+        raise UsageError(f'--sample: {args.config} is not a batch folder (no summary.json)')
+    from .batch import batch_sample
+    return batch_sample(args.config, args.sample, _overrides(args))
+
+
 def cmd_run(args):
-    sc = _scenario(args)
+    sc = _run_scenario(args)
     t0 = time.perf_counter()
     result = run_scenario(sc)
     wall = time.perf_counter() - t0
@@ -349,7 +365,11 @@ def build_parser():
     parser = argparse.ArgumentParser(prog='formation', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
     run = sub.add_parser('run', help='simulate a scenario offline and print its collision table')
-    run.add_argument('config', help="scenario file, or a name from config/ ('paper_outside')")
+    run.add_argument('config', help="scenario file, or a name from config/ ('paper_outside'), "
+                     'or a batch folder with --sample')
+    run.add_argument('--sample', type=int, metavar='I',
+                     help="run sample I of the batch folder given as config (its start and "
+                          "noise, as the batch drew them: samples.csv's row I)")
     run.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                      help="override a parameter, e.g. --set gain=[3,3] --set "
                           "follower2.pose=[8,-9,1.96]")

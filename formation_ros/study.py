@@ -14,7 +14,7 @@ import os
 import time
 
 from . import atomic
-from .batch import batch_settings, format_batch_summary, run_batch, write_batch
+from .batch import batch_settings, format_batch_summary, quantile, run_batch, write_batch
 from .core.scenario import (ScenarioError, read_parameter_file, read_yaml_file,
                             scenario_from_parameters)
 from .paths import resolve_config
@@ -167,7 +167,8 @@ def run_study(path, out, jobs=None, scheduler=None, only=None):
         study_figure([r for r in results if r['summary']['scenario'] == scenario], out)
     with atomic.Staged() as staged:
         staged.write_text(os.path.join(out, 'study.md'),
-                          study_table([r['summary'] for r in results]))
+                          study_table([r['summary'] for r in results]) + '\n' +
+                          settling_table(results))
         staged.write_json(os.path.join(out, 'study.json'),
                           {'study': st, 'summaries': [r['summary'] for r in results]},
                           indent=1)
@@ -190,7 +191,53 @@ def load_batch(folder):
 def study_result(summary, folder, rows):
     """A batch of the study: its summary, folder and what the figures need of its rows."""
     return {'summary': summary, 'folder': folder, 'rows': [
-        {k: r[k] for k in ('min_distance', 'time_to_converge')} for r in rows]}
+        {k: r[k] for k in ('sample', 'min_distance', 'time_to_converge')} for r in rows]}
+
+
+def settling_rows(results):
+    """Time in formation compared on the same starts, per scenario and condition: for each
+    strategy over the starts every strategy ran (a batch's starts are the seed's first), (1)
+    over all of them, a run that never settles counted as the run's length, and (2) over
+    the starts where every strategy settles. Returns dicts (scenario, condition, strategy,
+    starts, settled, all_median, all_p95, both, both_median, both_p95)."""
+    groups = {}
+    for r in results:
+        s = r['summary']
+        groups.setdefault((s['scenario'], s['condition']), []).append(r)
+    out = []
+    for (scenario, condition), batch in groups.items():
+        n = min(len(r['rows']) for r in batch)
+        times = []
+        for r in batch:
+            by = {row['sample']: row['time_to_converge'] for row in r['rows']}
+            times.append([by.get(i) for i in range(n)])
+        both = [i for i in range(n) if all(t[i] is not None for t in times)]
+        for r, t in zip(batch, times):
+            length = r['summary']['duration']
+            every = sorted(length if x is None else x for x in t)
+            common = sorted(t[i] for i in both)
+            out.append({'scenario': scenario, 'condition': condition,
+                        'strategy': r['summary']['strategy'], 'starts': n,
+                        'settled': sum(x is not None for x in t),
+                        'all_median': quantile(every, 0.5), 'all_p95': quantile(every, 0.95),
+                        'both': len(both), 'both_median': quantile(common, 0.5),
+                        'both_p95': quantile(common, 0.95)})
+    return out
+
+
+def settling_table(results):
+    """The markdown table of settling_rows."""
+    lines = ['| scenario | condition | strategy | starts | settled | in formation from, all '
+             'starts (unsettled = run length): median / 95% [s] | starts every strategy '
+             'settles | there: median / 95% [s] |', '|---|---|---|---|---|---|---|---|']
+
+    def cell(a, b):
+        return '-' if a is None else f'{a:.2f} / {b:.2f}'
+    for r in settling_rows(results):
+        lines.append(f"| {r['scenario']} | {r['condition']} | {r['strategy']} | {r['starts']} "
+                     f"| {r['settled']} | {cell(r['all_median'], r['all_p95'])} | {r['both']} "
+                     f"| {cell(r['both_median'], r['both_p95'])} |")
+    return '\n'.join(lines) + '\n'
 
 
 def study_table(summaries):

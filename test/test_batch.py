@@ -109,10 +109,62 @@ def test_a_study_meets_every_strategy_with_the_same_starts(tmp_path):
     starts = [json.load(open(tmp_path / 'out' / f'paper_inside-exact-{s}' / 'samples.json'))
               ['samples'] for s in ('paper', 'lookahead')]
     assert [r['starts'] for r in starts[0]] == [r['starts'] for r in starts[1]]
-    table = (tmp_path / 'out' / 'study.md').read_text().splitlines()
+    table, settling = (tmp_path / 'out' / 'study.md').read_text().split('\n\n')
+    table, settling = table.splitlines(), settling.splitlines()
     assert len(table) == 2 + 4 and '| paper_inside | late | lookahead | 3 |' in table[-1]
+    assert len(settling) == 2 + 4 and settling[-1].startswith(
+        '| paper_inside | late | lookahead | 3 |')
     assert (tmp_path / 'out' / 'paper_inside.png').exists()
     path.write_text('study:\n  seed: 1\n  dt: 0.01\n  duration: 1.0\n  strategies: [paper]\n'
                     '  conditions: {exact: {}}\n  scenarios: {paper_inside: 0}\n')
     with pytest.raises(ScenarioError, match='study.scenarios.paper_inside'):
         read_study(str(path))
+
+
+def test_a_sample_of_a_batch_runs_alone_as_the_batch_ran_it(local, tmp_path, capsys):
+    """`formation run <batch folder> --sample I` runs sample I's start with its noise: the
+    same closest approach, settling and final errors as the batch's row I; a folder
+    without --sample, a sample out of range, --sample without a batch are one line each."""
+    from formation_ros import cli
+    from formation_ros.batch import write_batch
+    rows, summary = local
+    folder = tmp_path / 'batch'
+    write_batch(rows, summary, str(folder))
+    for i in (0, 7, 23):
+        out = tmp_path / f's{i}.json'
+        assert cli.main(['run', str(folder), '--sample', str(i), '--json', str(out)]) == 0
+        m = json.loads(out.read_text())['metrics']
+        row = rows[i]
+        assert m['min_distance']['value'] == row['min_distance']
+        assert m['time_to_converge'] == row['time_to_converge']
+        assert max(m['final_formation_error'].values()) == row['final_formation_error']
+        start = json.loads(out.read_text())['parameters']
+        assert {n: start[f'{n}.pose'] for n in row['starts']} == row['starts']
+    capsys.readouterr()
+    for argv, words in ((['run', str(folder)], 'give --sample I'),
+                        (['run', str(folder), '--sample', '24'], 'expected a sample of'),
+                        (['run', 'paper_inside', '--sample', '1'], 'is not a batch folder')):
+        assert cli.main(argv) != 0
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+
+
+def test_settling_is_compared_on_the_same_starts_two_ways():
+    """A strategy that never settles a start counts it as the run's length over all starts,
+    and the starts where every strategy settles are compared alone: the CBF's hard starts
+    do not drop out of its own median."""
+    from formation_ros.study import settling_rows
+
+    def batch(strategy, times):
+        return {'summary': {'scenario': 's', 'condition': 'exact', 'strategy': strategy,
+                            'duration': 20.0},
+                'rows': [{'sample': i, 'time_to_converge': t} for i, t in enumerate(times)]}
+    rows = settling_rows([batch('cbf', [2.0, None, 3.0, None, 4.0]),
+                          batch('guarded', [3.0, 5.0, 4.0, 6.0, 5.0, 1.0])])
+    cbf, guarded = rows
+    assert (cbf['starts'], cbf['settled'], cbf['both']) == (5, 3, 3)
+    assert (cbf['all_median'], cbf['all_p95']) == (4.0, 20.0)      # 2, 3, 4, 20, 20
+    assert (cbf['both_median'], cbf['both_p95']) == (3.0, 4.0)
+    assert (guarded['starts'], guarded['settled']) == (5, 5)     # its sixth start: not shared
+    assert (guarded['all_median'], guarded['all_p95']) == (5.0, 6.0)
+    assert (guarded['both_median'], guarded['both_p95']) == (4.0, 5.0)    # 3, 4, 5

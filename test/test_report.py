@@ -180,3 +180,37 @@ def test_a_run_where_the_reference_yields_says_for_whom_and_how_long(tmp_path, c
     assert re.search(r'the reference slowed \d+ times for follower2, \d+\.\d\d s in all', text)
     plain, _ = offline_json(tmp_path, capsys, 'plain', dt='0.002', duration='1')
     assert 'the reference slowed' not in report.make_report(plain, tmp_path / 'p')[1]
+
+
+def test_a_run_that_does_not_converge_says_why_follower_by_follower():
+    """Cut short at 1 s, paper_outside has not converged: ``unsettled`` names every follower
+    out of its tolerance with its |z_e| and the last event about it (the events of the
+    run), the verdict's line carries it, and a converged run's block is empty."""
+    sc = load_scenario(config_path('paper_outside'), [('dt', 0.002), ('duration', 1.0)])
+    res = runner.run_scenario(sc, jit=False)
+    m = res['metrics']
+    assert not m['converged'] and m['unsettled']
+    tol = max(m['final_formation_error'].values())
+    for name, u in m['unsettled'].items():
+        assert u['error'] == m['final_formation_error'][name] and u['error'] <= tol
+        mine = [e for e in res['events'] if e['robot'] == name]
+        assert u['last_event'] == (None if not mine else {
+            'kind': mine[-1]['kind'], 't': mine[-1]['t'], 'other': mine[-1]['other'] or ''})
+    from formation_ros.report.metrics import verdict
+    line = dict((c, w) for c, _, w in verdict(sc, m, res['trajectory']))
+    assert 'out of formation at the end: ' + next(iter(m['unsettled'])) in line[
+        'formation converged']
+    done = runner.run_scenario(load_scenario(config_path('paper_inside'),
+                                             [('dt', 0.002), ('duration', 5.0)]), jit=False)
+    assert done['metrics']['converged'] and done['metrics']['unsettled'] == {}
+
+
+def test_the_why_of_a_run_in_a_line():
+    from formation_ros.core.metrics import unsettled_words
+    assert unsettled_words({}) == ''
+    assert unsettled_words({
+        'follower4': {'error': 4.2, 'stuck': True,
+                      'last_event': {'kind': 'stalled', 't': 14.2, 'other': 'follower6'}},
+        'follower5': {'error': 0.31, 'stuck': False, 'last_event': None}}) == (
+        'follower4 4.20 m off, stuck: stalled (follower6) at 14.20 s; '
+        'follower5 0.31 m off: no event')

@@ -110,6 +110,36 @@ def yield_time(events, duration):
     return count, total + (duration - since if since is not None else 0.0)
 
 
+def unsettled(names, events, final, tolerances, stuck):
+    """Why a run did not converge, follower by follower: each follower out of its tolerance
+    at the end, its |z_e| (eq. 8), whether it was stuck (moved by at most 10% over the last
+    DEADLOCK_WINDOW) and the last event about it ({kind, t, other}; None: no event said
+    anything of it, it was still closing in)."""
+    out = {}
+    for i in range(1, len(names)):
+        if final[i][F_ERROR] < tolerances[i]:
+            continue
+        last = None
+        for e in events:
+            if e['robot'] == names[i]:
+                last = {'kind': e['kind'], 't': float(e['t']), 'other': e.get('other') or ''}
+        out[names[i]] = {'error': float(final[i][F_ERROR]), 'stuck': bool(stuck[i]),
+                         'last_event': last}
+    return out
+
+
+def unsettled_words(block):
+    """An ``unsettled`` block in a line: 'follower4 4.20 m off, stuck: stalled (follower6)
+    at 14.20 s; ...' ('' when every follower converged)."""
+    words = []
+    for name, u in block.items():
+        e = u['last_event']
+        said = 'no event' if e is None else (
+            f"{e['kind']}" + (f" ({e['other']})" if e['other'] else '') + f" at {e['t']:.2f} s")
+        words.append(f"{name} {u['error']:.2f} m off{', stuck' if u['stuck'] else ''}: {said}")
+    return '; '.join(words)
+
+
 def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None,
               tolerances=None, dt=0.0):
     """The metrics block of the JSON contract (docs/json.md), with the verdicts a reader checks
@@ -139,9 +169,11 @@ def summarize(names, D, R_bar, events, min_pair, max_range, final, counts=None,
         last = max(final[i][F_UNSETTLED] for i in followers)
         out['converged'] = ok
         out['time_to_converge'] = (float(last + dt) if last >= 0.0 else 0.0) if ok else None
-        out['deadlocked'] = (not ok) and any(
-            final[i][F_ERROR] >= tolerances[i] and abs(final[i][F_ERROR] - final[i][F_EARLIER])
-            <= 0.1 * final[i][F_ERROR] for i in followers)
+        stuck = [final[i][F_ERROR] >= tolerances[i] and abs(
+            final[i][F_ERROR] - final[i][F_EARLIER]) <= 0.1 * final[i][F_ERROR]
+            for i in range(len(names))]
+        out['deadlocked'] = (not ok) and any(stuck[i] for i in followers)
+        out['unsettled'] = unsettled(names, events, final, tolerances, stuck)
     if counts is not None:
         out.update({k: int(counts[i]) for i, k in enumerate(COUNTS)})
         out['control_effort'] = float(sum(final[i][F_EFFORT] for i in followers))

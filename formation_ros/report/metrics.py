@@ -5,7 +5,8 @@ import numpy as np
 from ..core.collision import robot_pairs
 from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, FORMATION_TOLERANCE,
                             final_formation_errors, formation_tolerance, metrics_update,
-                            new_accumulators, settle_update, summarize, yield_time)
+                            new_accumulators, settle_update, summarize, unsettled_words,
+                            yield_time)
 
 
 def as_arrays(trajectory):
@@ -136,7 +137,9 @@ def verdict(sc, metrics, trajectory, ll_tolerance=1e-3,
          + f' (tolerance {formation_tolerance:g} m' + (
              ', plus 3 sigma of the odometry noise' if any(sc.odom_noise) else '') + ')'
          + ('' if metrics.get('time_to_converge') is None else
-            f"; in formation from t = {metrics['time_to_converge']:.3f} s")),
+            f"; in formation from t = {metrics['time_to_converge']:.3f} s")
+         + (f"; out of formation at the end: {unsettled_words(metrics['unsettled'])}"
+            if metrics.get('unsettled') else '')),
     ]
 
 
