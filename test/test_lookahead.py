@@ -39,7 +39,8 @@ def design(sc, poses=POSES, t=T0):
 
 
 def test_the_design_goes_around_follower1_inside_the_accessible_area():
-    sc = scenario()
+    """With a phase of T_r alone (lookahead_T_share 1) the design goes behind follower 1."""
+    sc = scenario(lookahead_T_share=1.0)
     found, kept, target, l_desired, T_c = design(sc)
     assert found and kept
     p3 = point_ahead(POSES[2], sc.D)
@@ -54,6 +55,21 @@ def test_the_design_goes_around_follower1_inside_the_accessible_area():
     # around follower 1 (behind it), not through the gap between it and the reference
     assert target[1] < POSES[1][1] - 2 * (sc.D + sc.d)
     assert T_c == sc.T_r
+
+
+def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
+    """The default share (0.5): the same collision gets a phase of T_r / 2 whose rollout
+    passes, to a P_x in the accessible area with l^d clear of 2 (D + d); a share of 1 gives
+    the phase of T_r."""
+    sc = scenario()
+    found, kept, target, l_desired, T_c = design(sc)
+    assert found and kept and T_c == pytest.approx(0.5 * sc.T_r)
+    assert in_accessible_area(target, POSES[0], POSES[0], POSES[1], point_ahead(POSES[2], sc.D),
+                              sc.R_bar, sc.target_margin)
+    assert min(l_desired) > 2 * (sc.D + sc.d)
+    kept_short, _, _ = L.rollout((2, 2, 0, 1), target, T_c, T0, POSES, formation_of(sc),
+                                 rules_of(sc), L.lookahead_of(sc), all_in_vr(len(POSES)))
+    assert kept_short
 
 
 def test_the_paper_design_of_the_same_collision_is_the_one_that_cycles():

@@ -47,10 +47,12 @@ def test_reference_never_yields_and_a_lone_leader_is_unresolved(logic):
 
 
 def test_phase_lasts_T_r_then_returns_to_vr(logic):
+    """A phase lasts its own T_r (the design's per occurrence, lookahead.py), then VR."""
     dt = 1e-4
-    n = int(round(logic.sc.T_r / dt))
     p = poses(follower4=(2.0, -14.0, UP))
-    assert logic.update(0.0, p)[0].kind == SWITCH_TO_LL
+    switch = logic.update(0.0, p)[0]
+    assert switch.kind == SWITCH_TO_LL
+    n = int(round(switch.T_r / dt))
     for k in range(1, n):
         assert logic.update(k * dt, p) == []            # no re-trigger while in l-l
     ev = logic.update(n * dt, poses())
@@ -61,3 +63,16 @@ def test_phase_lasts_T_r_then_returns_to_vr(logic):
 def test_every_pair_is_checked(logic):
     ev = logic.update(0.0, poses(follower2=(1.0, -6.0, UP), follower4=(2.0, -14.0, UP)))
     assert sorted(e.robot for e in ev if e.kind == SWITCH_TO_LL) == ['follower2', 'follower4']
+
+
+def test_under_guarded_a_collision_alone_does_not_make_a_robot_yield():
+    """strategy guarded: the pair that collides under Fig. 1 stays in VR (the safety layer
+    keeps it apart); the same robot held where it is, its formation error not falling,
+    yields after two progress checks (stalled, then switch_to_ll)."""
+    logic = SwitchingLogic(load_scenario(config_path('four_followers'),
+                                         [('strategy', 'guarded')]))
+    p = poses(follower4=(2.0, -14.0, UP))
+    assert logic.update(0.0, p) == []
+    assert logic.update(0.5, p) == [] and logic.modes['follower4'] is None
+    kinds = [(e.kind, e.robot) for t in (1.0, 2.0) for e in logic.update(t, p)]
+    assert kinds == [('stalled', 'follower4'), (SWITCH_TO_LL, 'follower4')]

@@ -22,8 +22,10 @@ rollout,
   * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
     cannot design recursively), it ends in VR within TOL_CONVERGED of its formation target.
 
-T_c is T_r unless the attractor's first rate, |z0| / ((1 - p/q) T_c), would exceed half the
-speed cap; then T_c is stretched so that it does not. When no candidate passes within
+Each candidate is tried with two phase lengths, T_c = ``lookahead_T_share`` T_r first, then
+T_r, each unless the attractor's first rate, |z0| / ((1 - p/q) T_c), would exceed half the
+speed cap (then T_c is stretched so that it does not; once both are stretched to the same
+length it is tried once). When no candidate passes within
 MAX_ROLLOUTS rollouts, the one that stayed clear longest (then: that ended nearest its
 formation target) is taken, and the phase says so
 (design 'lookahead-fallback'), so a run never stalls without an event saying why.
@@ -65,11 +67,18 @@ PARAMETERS = {
     'lookahead_horizon': Param('double', 'lookahead: how long the group is rolled forward '
                                'after the l-l phase of a candidate P_x [s]', 6.0, low=0.0),
     'lookahead_dt': Param('double', 'lookahead: step of the rollout [s]', 0.02, low=0.0),
+    'lookahead_T_share': Param('double', 'lookahead: each candidate P_x is first tried '
+                               'with a phase this share of T_r long, then T_r (1: T_r alone; '
+                               '1 on a base with an acceleration limit)', 0.5, low=0.0),
 }
 
 
 def check_parameters(val):
-    """A rollout step no finer than the run's (under a strategy that designs)."""
+    """A rollout step no finer than the run's (under a strategy that designs), a phase's
+    share of T_r at most 1."""
+    if val['lookahead_T_share'] > 1.0:
+        raise ScenarioError(f"lookahead_T_share: expected a share of T_r in (0, 1], got "
+                            f"{val['lookahead_T_share']:g}")
     if STRATEGIES[val['strategy']].designs and val['lookahead_dt'] < val['dt']:
         raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
                             f"{val['lookahead_dt']}")
@@ -90,6 +99,7 @@ class Lookahead(typing.NamedTuple):
     singular_threshold: float
     attractor: Attractor
     base: Base
+    T_share: float
 
 
 def lookahead_of(sc):
@@ -98,7 +108,15 @@ def lookahead_of(sc):
     w_cap = min(sc.omega_bound, sc.omega_max) if sc.omega_max > 0.0 else sc.omega_bound
     return Lookahead(sc.lookahead_horizon, sc.lookahead_dt, sc.safety_margin, v_cap, w_cap,
                      path_of(sc), tuple(sc.gain), sc.singular_threshold, attractor_of(sc),
-                     base_of(sc))
+                     base_of(sc), phase_share(sc))
+
+
+def phase_share(sc):
+    """The share of T_r a designed phase is first tried with: lookahead_T_share, or 1 on a
+    base with an acceleration limit (a phase half as long asks the attractor for about twice
+    the acceleration: under accel_max 20, development seed 109, paper_outside converged in
+    91.3% of 300 runs with 0.5 against 99.3% with 1; docs/comparison.md)."""
+    return 1.0 if sc.accel_max > 0.0 or sc.alpha_max > 0.0 else sc.lookahead_T_share
 
 
 @jitable
@@ -276,15 +294,23 @@ def lookahead_design(yielder, t, poses, formation, rules, look, state):
         target = candidate_point(nc, p3, tg3, D, d)
         la = norm2(target[0] - poses[a][0], target[1] - poses[a][1])
         lb = norm2(target[0] - poses[b][0], target[1] - poses[b][1])
-        T_c = reaching_time(max(abs(la - l0[0]), abs(lb - l0[1])), T_r, p, q, look.v_cap)
-        tried += 1
-        kept, clear, err = rollout(yielder, target, T_c, t, poses, formation, rules, look,
-                                   state)
-        if kept:
-            return True, True, target, (la, lb), T_c
-        # the fallback: clear longest, then nearest its formation target at the end
-        if clear > best_clear or (clear == best_clear and err < best_err):
-            best_c, best_clear, best_err, best_T, best = nc, clear, err, T_c, target
+        z_max = max(abs(la - l0[0]), abs(lb - l0[1]))
+        # the phase's length per occurrence (the paper's own lever, sec. IV): the short one
+        # first, then T_r (a phase of fixed length held most runs the longest)
+        T_short = reaching_time(z_max, look.T_share * T_r, p, q, look.v_cap)
+        T_long = reaching_time(z_max, T_r, p, q, look.v_cap)
+        for i in range(2):
+            T_c = T_short if i == 0 else T_long
+            if tried >= MAX_ROLLOUTS or (i == 1 and T_long == T_short):
+                break
+            tried += 1
+            kept, clear, err = rollout(yielder, target, T_c, t, poses, formation, rules,
+                                       look, state)
+            if kept:
+                return True, True, target, (la, lb), T_c
+            # the fallback: clear longest, then nearest its formation target at the end
+            if clear > best_clear or (clear == best_clear and err < best_err):
+                best_c, best_clear, best_err, best_T, best = nc, clear, err, T_c, target
     if best_c < 0:
         return False, False, (0.0, 0.0), (0.0, 0.0), T_r
     return True, False, best, (norm2(best[0] - poses[a][0], best[1] - poses[a][1]),

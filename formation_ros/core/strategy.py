@@ -2,8 +2,12 @@
 strategies differ (switching.py's ``switching_update`` reads the capabilities, never a
 strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
 
-- ``switches``: a colliding robot yields by l-l control (Fig. 1); without it nobody
-  switches (every follower tracks its VR through the safety filter: the CBF baseline).
+- ``switches``: a robot may yield by l-l control (Fig. 1); without it nobody switches
+  (every follower tracks its VR through the safety filter: the CBF baseline).
+- ``on_collision``: the collision check (eq. 5) makes the lower-priority robot yield (the
+  paper's Fig. 1); without it only a robot that stalls yields (``guards``): every robot
+  tracks its VR through the safety filter, which keeps it clear, and l-l control is what
+  gets a held robot past the one holding it.
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
@@ -26,6 +30,7 @@ class Capabilities(typing.NamedTuple):
     switches: bool
     designs: bool
     guards: bool
+    on_collision: bool
 
 
 class Strategy(typing.NamedTuple):
@@ -36,10 +41,11 @@ class Strategy(typing.NamedTuple):
     guards: bool
     safety_filter: str
     yields: bool = False
+    on_collision: bool = True
 
     @property
     def capabilities(self):
-        return Capabilities(self.switches, self.designs, self.guards)
+        return Capabilities(self.switches, self.designs, self.guards, self.on_collision)
 
 
 STRATEGIES = {
@@ -47,6 +53,8 @@ STRATEGIES = {
     'lookahead': Strategy(switches=True, designs=True, guards=True,
                           safety_filter='speed_barrier', yields=True),
     'cbf': Strategy(switches=False, designs=False, guards=False, safety_filter='cbf'),
+    'guarded': Strategy(switches=True, designs=True, guards=True,
+                        safety_filter='speed_barrier', yields=True, on_collision=False),
 }
 
 PARAMETERS = {
@@ -54,7 +62,9 @@ PARAMETERS = {
                       "'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
                       "law forward; l-l robots stay checked; docs/safety.md) or 'cbf' (no "
                       "switching: VR tracking through barrier certificates, "
-                      "docs/comparison.md)", 'lookahead', choices=tuple(STRATEGIES)),
+                      "docs/comparison.md) or 'guarded' (VR tracking through lookahead's "
+                      "safety layer; only a robot that stalls yields, by a designed l-l "
+                      "phase)", 'lookahead', choices=tuple(STRATEGIES)),
 }
 
 

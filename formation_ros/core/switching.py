@@ -38,8 +38,8 @@ __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED'
 
 # a phase ends at the first step with t - t_start >= T_r (up to float rounding of k * dt)
 PHASE_END_TOLERANCE = 1e-9
-# the lookahead's progress check (_stalled): every STALL_TIME [s], a robot in VR whose
-# |z_e| is above STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
+# the progress check (_stalled): every STALL_TIME [s], a robot in VR whose |z_e| is above
+# STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
 STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
 
 
@@ -110,7 +110,7 @@ def _phase_row(events, row, n, leaders, phase_f, phase_i):
 
 @jitable(inline=True)
 def _stalled(t, n, poses, clearance, ref, phase_f):
-    """The lookahead's progress check of robot n in VR, every STALL_TIME: is its |z_e| above
+    """The progress check of robot n in VR, every STALL_TIME: is its |z_e| above
     STALL_ERROR and not below STALL_RATIO of the last checkpoint's (under eq. 10 alone it
     falls to exp(-lambda STALL_TIME) of it)? A safety layer that holds a robot back, or a
     path that grazes another robot without a collision (eq. 5), stalls it."""
@@ -148,8 +148,9 @@ def switching_update(t, poses, formation, rules, look, state, events):
     collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
     What the strategy does (``rules.caps``, strategy.py): without ``switches`` nobody
-    switches; without ``designs`` P_x is the paper's (sec. 3.4, by rules.design) and T_r
-    fixed, with it P_x and T_r by lookahead_design (``look``: its numbers); with ``guards``
+    switches; without ``on_collision`` a collision alone does not make a robot yield;
+    without ``designs`` P_x is the paper's (sec. 3.4, by rules.design) and T_r fixed,
+    with it P_x and T_r by lookahead_design (``look``: its numbers); with ``guards``
     a robot in l-l that collides with a higher-priority robot other than its leaders, so
     that its leaders would now be a pair nearer by more than d, switches again, to a new
     phase; a phase that carries its robot beyond R_bar - D from the reference ends there
@@ -199,7 +200,7 @@ def switching_update(t, poses, formation, rules, look, state, events):
             t, lo, poses, clearance, ref, phase_f)
         if stalled:
             emit(events, K_STALLED, t, lo, -1)
-        elif not colliding_with_higher(j, poses, by_prio, D, d):
+        elif not (caps.on_collision and colliding_with_higher(j, poses, by_prio, D, d)):
             unresolved[lo] = 0
             continue
         if mode[lo] == LL and (not caps.guards or not colliding_with_new(
