@@ -139,6 +139,12 @@ def _observe(obs, pose, noise, seed, k):
 
 
 @jitable(inline=True)
+def _sight(st):
+    """The camera's state of a sample (camera.Sight)."""
+    return Sight(st.frames, st.latest, st.prediction, st.acted)
+
+
+@jitable(inline=True)
 def _look(prm, st, seed, k):
     """Every pose (and twist) as the graph reads it at step k, into ``st.obs`` (and
     ``st.seen``): the odometry of this step, or with a camera its last frame predicted to
@@ -146,7 +152,7 @@ def _look(prm, st, seed, k):
     if not prm.camera.on:
         _observe(st.obs, st.pose, prm.noise, seed, k)
         return
-    sight = Sight(st.frames, st.latest, st.prediction, st.acted)
+    sight = _sight(st)
     for n in range(len(st.pose)):
         p, tw = camera_observe(prm.camera, prm.base, sight, n, _pose(st.pose, n),
                                (st.applied[n][0], st.applied[n][1]), prm.noise, seed, k)
@@ -243,7 +249,7 @@ def _move_robots(prm, st, k):
     for n in range(len(st.pose)):
         sent = delayed_command(st.queue[n], k, (st.cmd[n][0], st.cmd[n][1]))
         if prm.camera.on:
-            camera_act(Sight(st.frames, st.latest, st.prediction, st.acted), n, k, sent)
+            camera_act(_sight(st), n, k, sent)
         nxt, cs, u, ok = model_step(prm.base, _pose(st.pose, n),
                                     (st.trig[n][0], st.trig[n][1]), sent,
                                     (st.applied[n][0], st.applied[n][1]), prm.dt)
