@@ -14,6 +14,8 @@ import csv
 import math
 import os
 import random
+import signal
+import threading
 
 from . import atomic
 from .core.metrics import formation_tolerances, unsettled_words, yield_time
@@ -177,6 +179,28 @@ def contact_rate_bound(contacts, n, confidence=CONFIDENCE):
     return hi
 
 
+class ctrl_c_flag(threading.Event):
+    """Set by the first Ctrl-C (SIGINT) while a batch waits for its chunks; the second one
+    raises KeyboardInterrupt as usual. The batch polls the flag between chunks, because a
+    KeyboardInterrupt raised inside distributed's waits can be swallowed there (seen on a
+    clean clone: the batch ran on and its summary was not partial)."""
+
+    def __init__(self):
+        super().__init__()
+        self._before = None
+        if threading.current_thread() is threading.main_thread():
+            self._before = signal.signal(signal.SIGINT, self._first)
+
+    def _first(self, signum, frame):
+        self.set()
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    def restore(self):
+        if self._before is not None:
+            signal.signal(signal.SIGINT, self._before)
+            self._before = None
+
+
 def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=(), jobs=None,
               scheduler=None, chunk=None, progress=None):
     """Draw and run the samples; returns (rows by sample, summary). ``progress``: show a
@@ -230,29 +254,38 @@ def run_batch(path, samples, seed, spread_xy=None, spread_theta=None, overrides=
             fut = client.submit(run_chunk, flat, first, starts, pure=False)
             out.add(fut)
             futures.add(fut)
+        stop = ctrl_c_flag()
         try:
             for _ in range(IN_FLIGHT * workers):
                 submit()
             with tqdm(total=samples, unit='run', desc=sc.name,
                       disable=None if progress is None else not progress) as bar:
-                for fut in futures:
+                while not futures.is_empty() and not stop.is_set():
+                    if not futures.has_ready():
+                        stop.wait(0.05)
+                        continue
+                    fut = next(futures)
                     part = fut.result()
                     out.discard(fut)
                     rows.extend(part)
                     bar.update(len(part))
                     submit()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:       # a second Ctrl-C, or no handler of ours (not main thread)
+            stop.set()
+        finally:
+            stop.restore()
+        if stop.is_set():
             # Ctrl-C: keep every chunk that has come back; the summary says it is partial
             for fut in list(out):
                 if fut.status == 'finished':
                     try:
                         rows.extend(fut.result(timeout=5))
-                    except Exception:   # noqa: BLE001 (seen: distributed's sync, its wait
-                        pass            # cut by the SIGINT, ends in an UnboundLocalError)
+                    except Exception:   # noqa: BLE001 (a chunk's own error: dropped, the
+                        pass            # summary is of the rows that came back)
             for fut in out:
                 fut.cancel()
             if not rows:
-                raise
+                raise KeyboardInterrupt
             interrupted = True
     rows.sort(key=lambda r: r['sample'])
     n = len(rows)
