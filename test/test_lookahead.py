@@ -19,6 +19,7 @@ from support import config_path
 # follower 1, must reach its formation target on the left (sec. IV, Fig. 7)
 T0 = 0.411
 POSES = [(0.0, 2.055, math.pi / 2), (6.0, -3.946, math.pi / 2), (10.458, 0.786, -2.928)]
+REST = [(0.0, 0.0)] * len(POSES)          # the twists the rollouts start from
 
 
 def scenario(**over):
@@ -30,17 +31,19 @@ def all_in_vr(R):
     """The switching state of R robots in VR."""
     return SwitchState([VR] * R, [[-1, -1] for _ in range(R)],
                        [[0.0] * SW_FLOATS for _ in range(R)], [[0] * SW_INTS for _ in range(R)],
-                       [0] * R, [[0.0] * L.ROLL_FLOATS for _ in range(R)])
+                       [0] * R, [[0.0] * L.ROLL_FLOATS for _ in range(R)], [0.0] * R)
 
 
 def design(sc, poses=POSES, t=T0):
-    return L.lookahead_design((2, 2, 0, 1), t, poses, formation_of(sc), rules_of(sc),
+    return L.lookahead_design((2, 2, 0, 1, -1), t, poses, REST[:len(poses)],
+                              formation_of(sc), rules_of(sc),
                               L.lookahead_of(sc), all_in_vr(len(poses)))
 
 
 def test_the_design_goes_around_follower1_inside_the_accessible_area():
-    """With a phase of T_r alone (lookahead_T_share 1) the design goes behind follower 1."""
-    sc = scenario(lookahead_T_share=1.0)
+    """With a phase of T_r alone (lookahead_T_share 1) and no safety filter to roll, the
+    design goes behind follower 1."""
+    sc = scenario(lookahead_T_share=1.0, safety_filter='none')
     found, kept, target, l_desired, T_c = design(sc)
     assert found and kept
     p3 = point_ahead(POSES[2], sc.D)
@@ -67,7 +70,7 @@ def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
     assert in_accessible_area(target, POSES[0], POSES[0], POSES[1], point_ahead(POSES[2], sc.D),
                               sc.R_bar, sc.target_margin)
     assert min(l_desired) > 2 * (sc.D + sc.d)
-    kept_short, _, _ = L.rollout((2, 2, 0, 1), target, T_c, T0, POSES, formation_of(sc),
+    kept_short, _, _ = L.rollout((2, 2, 0, 1, -1), target, T_c, T0, POSES, REST, formation_of(sc),
                                  rules_of(sc), L.lookahead_of(sc), all_in_vr(len(POSES)))
     assert kept_short
 
@@ -80,7 +83,7 @@ def test_the_paper_design_of_the_same_collision_is_the_one_that_cycles():
     found, _, paper_px, _, case, _, _, _ = assign_target(
         (2, 0, 1), POSES, clearances(sc), rules_of(sc), AUTO)
     assert found and case == 0                      # 'outside' (sec. 3.4)
-    kept, _, _ = L.rollout((2, 2, 0, 1), paper_px, sc.T_r, T0, POSES, formation_of(sc),
+    kept, _, _ = L.rollout((2, 2, 0, 1, -1), paper_px, sc.T_r, T0, POSES, REST, formation_of(sc),
                            rules_of(sc), L.lookahead_of(sc), all_in_vr(len(POSES)))
     assert not kept
 
@@ -123,3 +126,41 @@ def test_lookahead_settles_the_outside_scenario_without_contact():
                                        [('dt', 0.001), ('duration', 20.0)]))
     assert not paper['metrics']['converged']
     assert paper['metrics']['switches'] > 5
+
+
+def test_a_rollout_starts_each_base_at_the_speed_it_has():
+    """Under an acceleration limit the rollout starts every robot at its heard twist: the
+    reference, heard at its path's speed, rolls as far as its path takes it, not the
+    v^2 / (2 accel_max) short of it a start from rest would give (0.625 m at 5 m/s)."""
+    from formation_ros.core.collision import REF
+    from formation_ros.core.reference import path_command
+    sc = scenario(accel_max=20.0, alpha_max=40.0)
+    look = L.lookahead_of(sc)._replace(horizon=0.5)
+    v_r, w_r = path_command(look.path, T0)
+    assert v_r > 4.0 and abs(w_r) < 1e-9                    # a straight path at speed
+    ends = {}
+    for name, twists in (('heard', [(v_r, 0.0)] * 3), ('rest', REST)):
+        state = all_in_vr(len(POSES))
+        L.rollout((2, 2, 0, 1, -1), (POSES[2][0], POSES[2][1] + 30.0), sc.T_r, T0, POSES, twists,
+                  formation_of(sc), rules_of(sc), look, state)
+        ends[name] = state.roll[REF][L.R_Y]
+    travel = int((sc.T_r + 0.5) / look.dt + 0.5) * look.dt * v_r
+    assert abs(ends['heard'] - POSES[REF][1] - travel) < 1e-6
+    assert travel - (ends['rest'] - POSES[REF][1]) > 0.5
+
+
+def test_the_rollouts_roll_the_safety_filter_in_force():
+    """With the speed barrier (the strategy's filter) the same collision gets a P_x nearer
+    follower 2's formation target than the one behind follower 1: its rollout passes with
+    the filter rolled, and fails without it (follower 2 would meet a higher robot)."""
+    sc = scenario(lookahead_T_share=1.0)
+    assert sc.safety_filter == 'speed_barrier'
+    found, kept, target, _, T_c = design(sc)
+    assert found and kept
+    bare = scenario(lookahead_T_share=1.0, safety_filter='none')
+    behind = design(bare)[2]
+    assert target[1] > behind[1] + 2 * (sc.D + sc.d)        # not behind follower 1
+    for case, expect in ((sc, True), (bare, False)):
+        kept, _, _ = L.rollout((2, 2, 0, 1, -1), target, T_c, T0, POSES, REST, formation_of(case),
+                               rules_of(case), L.lookahead_of(case), all_in_vr(len(POSES)))
+        assert kept == expect, case.safety_filter

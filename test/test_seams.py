@@ -147,11 +147,12 @@ for model in ('unicycle', 'slow_wheels'):
     # the lookahead's rollout: how far the reference rolls in one rollout of 1 s
     R = len(sc.robots)
     state = SwitchState([VR] * R, [[-1, -1]] * R, [[0.0] * SW_FLOATS] * R,
-                        [[0] * SW_INTS] * R, [0] * R, [[0.0] * L.ROLL_FLOATS for _ in range(R)])
+                        [[0] * SW_INTS] * R, [0] * R, [[0.0] * L.ROLL_FLOATS for _ in range(R)],
+                        [0.0] * R)
     look = L.lookahead_of(sc)._replace(horizon=1.0 - sc.T_r)
     poses = [rb.pose for rb in sc.robots]
-    L.rollout((2, 2, 0, 1), (poses[2][0], poses[2][1] + 30.0), sc.T_r, 0.0, poses,
-              formation_of(sc), rules_of(sc), look, state)
+    L.rollout((2, 2, 0, 1, -1), (poses[2][0], poses[2][1] + 30.0), sc.T_r, 0.0, poses,
+              [(0.0, 0.0)] * R, formation_of(sc), rules_of(sc), look, state)
     rolled = state.roll[REF][L.R_V]         # the reference's speed as the rollout moved it
     # the speed barrier: a follower heading at a standing robot 6 m ahead
     held = [[0.0, 40.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 0.0],

@@ -65,6 +65,26 @@ def test_every_pair_is_checked(logic):
     assert sorted(e.robot for e in ev if e.kind == SWITCH_TO_LL) == ['follower2', 'follower4']
 
 
+def test_a_stalled_robot_held_back_by_a_lower_one_makes_that_one_yield():
+    """follower2 sits 16 m behind its slot with follower4 (lower priority) 7.6 m ahead of
+    it, on its way: beyond eq. 5's 2 (D + d) = 6.5 m, so nobody collides, and the barrier
+    would hold follower2 there. At the failed progress check follower4 yields for it
+    (assumption iv), and follower2 stays in VR; with follower4 at its slot off follower2's
+    way, follower2 yields itself."""
+    for f2, f4, expect in (
+            ((-6.0, -22.0, UP), (-6.0, -14.4, UP),
+             [('stalled', 'follower2', 'follower4'), (SWITCH_TO_LL, 'follower4', 'follower2')]),
+            ((-16.0, -12.0, UP), (-6.0, -14.0, UP),
+             [('stalled', 'follower2', ''), (SWITCH_TO_LL, 'follower2', 'reference')])):
+        logic = SwitchingLogic(load_scenario(config_path('four_followers'),
+                                             [('strategy', 'lookahead')]))
+        p = poses(follower2=f2, follower4=f4)
+        assert [e for t in (0.0, 0.5, 1.0) for e in logic.update(t, p)] == []
+        got = [(e.kind, e.robot, e.other) for e in logic.update(2.0, p)]
+        assert got == expect, f4
+        assert logic.modes[expect[1][1]] is not None
+
+
 def test_under_guarded_a_collision_alone_does_not_make_a_robot_yield():
     """strategy guarded: the pair that collides under Fig. 1 stays in VR (the safety layer
     keeps it apart); the same robot held where it is, its formation error not falling,

@@ -155,7 +155,7 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
     state = SampleState(
         pose=pose, trig=trig, applied=np.zeros((S, R, 2)), obs=np.zeros((S, R, 3)),
         cmd=np.zeros((S, R, 2)), queue=np.zeros((S, R, delay_steps, 2)),
-        roll=np.zeros((S, R, ROLL_FLOATS)), mode=np.full((S, R), VR, i8),
+        roll=np.zeros((S, R, ROLL_FLOATS)), roll_t=np.zeros((S, R)), mode=np.full((S, R), VR, i8),
         leaders=np.full((S, R, 2), -1, i8), phase_f=np.zeros((S, R, SW_FLOATS)),
         phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),

@@ -9,9 +9,10 @@ VR, LL = 0, 1
 # checkpoint
 S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B, S_TR, S_CHECK_T, S_CHECK_E = range(10)
 SW_FLOATS = 10
-# ints: case, design, target in area
-S_CASE, S_DESIGN, S_IN_AREA = range(3)
-SW_INTS = 3
+# ints: case, design, target in area; then the stalled robot it yields for this step (-1:
+# none; itself: its own stall, switching.py)
+S_CASE, S_DESIGN, S_IN_AREA, S_YIELD_FOR = range(4)
+SW_INTS = 4
 
 
 class Formation(typing.NamedTuple):
@@ -42,7 +43,8 @@ class SwitchingRules(typing.NamedTuple):
 class SwitchState(typing.NamedTuple):
     """The switching logic's state: ``mode[i]`` (VR / LL), ``leaders[i]`` (2), the phase
     ``phase_f[i]`` (SW_FLOATS) and ``phase_i[i]`` (SW_INTS), ``unresolved[i]`` (said once
-    per episode), and the lookahead's scratch ``roll`` (R, ROLL_FLOATS)."""
+    per episode), and the lookahead's scratch: ``roll`` (R, ROLL_FLOATS) and ``roll_t`` (R,:
+    when its safety filter heard each robot)."""
 
     mode: object
     leaders: object
@@ -50,3 +52,4 @@ class SwitchState(typing.NamedTuple):
     phase_i: object
     unresolved: object
     roll: object
+    roll_t: object

@@ -9,14 +9,17 @@ point, ANGLES each, and TG's own controlled point) that pass the tests of the au
 design (accessible area with a margin, clear of both leaders, off the singular line:
 accessible_area._admissible, with a smaller least sine MIN_SINE: the rollout judges the
 conditioning) are tried nearest TG first. For each, the whole group is rolled forward with
-step ``dt`` from the current poses: the reference along its path, every other follower under
-its current mode (VR, eq. 9, or the rest of its l-l phase, eq. 19), the yielding robot under
-l-l to the candidate for T_c, then for ``horizon`` more. A candidate is kept when, in the
-rollout,
+step ``dt`` from the current poses and twists: the reference along its path, every other
+follower under its current mode (VR, eq. 9, or the rest of its l-l phase, eq. 19), the
+yielding robot under l-l to the candidate for T_c, then for ``horizon`` more; every
+follower's command through the safety filter in force, every robot moved by the base's
+model. (Rolled without the filter, a design under acceleration limits expected the
+yielding robot at P_x at T_r where the filter held it short, and the collision came back:
+the paper's cycle; docs/real_bases.md.) A candidate is kept when, in the rollout,
 
   * it stays 2 D + safety margin from every higher-priority robot (no contact; a lower one
     in the way yields, assumption iv) and within R_bar - D of the reference (Theorem 1,
-    with room for the rollout's coarser step and the safety layer it does not model);
+    with room for the rollout's coarser step);
   * during the designed phase its commands stay within the bounds (v_bound, omega_bound,
     v_max, omega_max) and B_ll is not singular;
   * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
@@ -41,7 +44,11 @@ from .ll_control import LLPhase, ll_control, ll_distances, point_ahead
 from .ll_phase import LL, S_LD0, S_LD1, S_T0, S_TR
 from .params import Param, ScenarioError
 from .reference import Path, path_command, path_of
-from .robot_model import Base, base_of, model_predict
+from .disturbance import InFlight
+from .hold import Heard
+from .limits import command_box
+from .robot_model import Base, base_of, model_fit, model_predict
+from .safety_filter import NO_FILTER, Filter, filter_of, safety_filter
 from .strategy import STRATEGIES
 from .terminal_attractor import Attractor, attractor_gain, attractor_of
 from .virtual_robot import follower_pose_for, formation_error, vr_tracking_control
@@ -87,7 +94,8 @@ def check_parameters(val):
 class Lookahead(typing.NamedTuple):
     """The design's numbers: the rollout's horizon and step, the safety margin it keeps,
     the caps on |v| and |omega| (saturation and speed limits), the reference's path, the
-    VR gain, the singular threshold, the attractor and the base whose model rolls."""
+    VR gain, the singular threshold, the attractor, the base whose model rolls and the
+    followers' safety filter stage (safety_filter.Filter) that rolls with it."""
 
     horizon: float
     dt: float
@@ -100,6 +108,7 @@ class Lookahead(typing.NamedTuple):
     attractor: Attractor
     base: Base
     T_share: float
+    filt: Filter
 
 
 def lookahead_of(sc):
@@ -108,7 +117,7 @@ def lookahead_of(sc):
     w_cap = min(sc.omega_bound, sc.omega_max) if sc.omega_max > 0.0 else sc.omega_bound
     return Lookahead(sc.lookahead_horizon, sc.lookahead_dt, sc.safety_margin, v_cap, w_cap,
                      path_of(sc), tuple(sc.gain), sc.singular_threshold, attractor_of(sc),
-                     base_of(sc), phase_share(sc))
+                     base_of(sc), phase_share(sc), filter_of(sc))
 
 
 def phase_share(sc):
@@ -162,14 +171,35 @@ def _roll_pose(roll, m):
 
 
 @jitable
-def rollout(yielder, target, T_c, t, poses, formation, rules, look, state):
+def _filtered(m, nominal, roll, heard_t, R_bar, D, look, h):
+    """Follower m's command in the rollout through its safety filter, as it runs
+    (follower.follower_command): the base's fit, then the filter on every robot within
+    R_bar (the rollout's poses and speeds, heard now; its commands act at once)."""
+    for o in range(len(roll)):
+        near = o != m and norm2(roll[o][R_X] - roll[m][R_X],
+                                roll[o][R_Y] - roll[m][R_Y]) <= R_bar
+        heard_t[o] = 0.0 if near else -math.inf
+    v, w = model_fit(look.base, nominal)
+    v, w, _, _ = safety_filter(look.filt, (v, w), (m, _roll_pose(roll, m), roll[m][R_V]),
+                               Heard(heard_t, roll, 0.0, 0.0), InFlight(roll[0:0], 0), D,
+                               command_box((roll[m][R_V], roll[m][R_W]), h,
+                                           (look.v_cap, look.w_cap), look.base.limits),
+                               h, look.base)
+    return v, w
+
+
+@jitable
+def rollout(yielder, target, T_c, t, poses, twists, formation, rules, look, state):
     """Roll the group forward with ``yielder`` = (robot lo, its place j in the priority
-    order, its leaders a, b) in l-l to ``target`` for T_c, then under Fig. 1 with the
-    paper's automatic P_x (module docstring); the other robots in l-l go on with their
-    phase (``state``: the switching state; its ``roll`` the scratch). Every robot moves
-    as the base's model (look.base) moves it. Returns (kept, how long it stayed clear [s],
-    its |z_e| at the end or where it failed)."""
-    lo, j, a, b = yielder
+    order, its leaders a, b, the stalled robot it yields for or -1) in l-l to ``target``
+    for T_c, then under Fig. 1 with the paper's automatic P_x (module docstring); the
+    other robots in l-l go on with their phase (``state``: the switching state; its
+    ``roll`` the scratch). Every robot moves as the base's model (look.base) moves it,
+    from its pose and twist as heard (a base that cannot change its speed at once starts
+    the rollout at the speed it has). Returns (kept, how long it stayed clear [s], its
+    |z_e| at the end, or the larger of its and the stalled robot's: a robot that yields
+    for another is kept out of its way only by a design that lets it reach its slot)."""
+    lo, j, a, b, stalled = yielder
     prio, by_prio, clearance = formation
     roll, mode, leaders, phase_f = state.roll, state.mode, state.leaders, state.phase_f
     D, d, R_bar, T_r = rules.D, rules.d, rules.R_bar, rules.T_r
@@ -179,15 +209,14 @@ def rollout(yielder, target, T_c, t, poses, formation, rules, look, state):
     att = look.attractor
     v_cap, w_cap = look.v_cap, look.w_cap
     contact = 2.0 * D + look.margin
-    # Theorem 1 with room for what the rollout does not model (its coarser step, the
-    # safety layer): a body radius D
+    # Theorem 1 with room for the rollout's coarser step: a body radius D
     reach = R_bar - D
     for m in range(R):
         roll[m][R_X] = poses[m][0]
         roll[m][R_Y] = poses[m][1]
         roll[m][R_TH] = poses[m][2]
-        roll[m][R_V] = 0.0
-        roll[m][R_W] = 0.0
+        roll[m][R_V] = twists[m][0]
+        roll[m][R_W] = twists[m][1]
         roll[m][R_TEND] = -1.0
     for m in range(R):
         rest = phase_f[m][S_T0] + phase_f[m][S_TR] - t
@@ -224,6 +253,8 @@ def rollout(yielder, target, T_c, t, poses, formation, rules, look, state):
             else:
                 cv, cw = vr_tracking_control(own, rp, ur[0], clearance[m][0],
                                              clearance[m][1], look.gain)
+            if m != ref and look.filt.code != NO_FILTER:
+                cv, cw = _filtered(m, (cv, cw), roll, state.roll_t, R_bar, D, look, h)
             roll[m][R_CV] = max(-v_cap, min(v_cap, cv))
             roll[m][R_CW] = max(-w_cap, min(w_cap, cw))
         for m in range(R):
@@ -254,15 +285,20 @@ def rollout(yielder, target, T_c, t, poses, formation, rules, look, state):
     ex, ey = formation_error(_roll_pose(roll, lo), _roll_pose(roll, ref), clearance[lo][0],
                              clearance[lo][1])
     err = norm2(ex, ey)
+    if stalled >= 0:
+        ex, ey = formation_error(_roll_pose(roll, stalled), _roll_pose(roll, ref),
+                                 clearance[stalled][0], clearance[stalled][1])
+        err = max(err, norm2(ex, ey))
     return roll[lo][R_TEND] <= steps * h and err < TOL_CONVERGED, steps * h, err
 
 
 @jitable
-def lookahead_design(yielder, t, poses, formation, rules, look, state):
+def lookahead_design(yielder, t, poses, twists, formation, rules, look, state):
     """The design of the module docstring for ``yielder`` = (robot lo, its place j in the
-    priority order, its leaders a, b): (found, kept, P_x, l_desired, T_c); found False when
-    no candidate is admissible, kept False for the fallback."""
-    lo, j, a, b = yielder
+    priority order, its leaders a, b, the stalled robot it yields for or -1: rollout):
+    (found, kept, P_x, l_desired, T_c); found False when no candidate is admissible, kept
+    False for the fallback."""
+    lo, j, a, b, _ = yielder
     clearance = formation.clearance
     D, d, R_bar, T_r = rules.D, rules.d, rules.R_bar, rules.T_r
     rp = poses[REF]
@@ -304,8 +340,8 @@ def lookahead_design(yielder, t, poses, formation, rules, look, state):
             if tried >= MAX_ROLLOUTS or (i == 1 and T_long == T_short):
                 break
             tried += 1
-            kept, clear, err = rollout(yielder, target, T_c, t, poses, formation, rules,
-                                       look, state)
+            kept, clear, err = rollout(yielder, target, T_c, t, poses, twists, formation,
+                                       rules, look, state)
             if kept:
                 return True, True, target, (la, lb), T_c
             # the fallback: clear longest, then nearest its formation target at the end

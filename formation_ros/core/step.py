@@ -13,7 +13,7 @@ What a run is given is one RunParams (the scenario's bundles, each built by its 
 what it changes is one SampleState of arrays (R robots, index 0 the reference): ``pose``/
 ``obs`` (R, 3), ``trig`` (R, 2: cos, sin of each pose's heading, kept with it),
 ``applied`` and ``cmd`` (R, 2), ``queue`` (R, delay steps, 2: the commands on their way),
-the switching state (switching.py, ``roll`` the lookahead's scratch), the controller state
+the switching state (switching.py, ``roll`` and ``roll_t`` the lookahead's scratch), the controller state
 ``ctl`` (R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t``
 (R, R) and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),),
 ``final`` (R, FINAL_FLOATS), the events (``ev_i``, ``ev_f`` and the counts ``ev_n`` (2,):
@@ -80,6 +80,7 @@ class SampleState(typing.NamedTuple):
     cmd: object
     queue: object
     roll: object
+    roll_t: object
     mode: object
     leaders: object
     phase_f: object
@@ -275,9 +276,9 @@ def run_sample(prm, span, seed, st):
         t = step_time(k, prm.dt)
         _look(prm, st, seed, k)
         twist = st.seen if prm.camera.on else st.applied      # the twists as heard
-        switching_update(t, st.obs, prm.formation, prm.rules, prm.look,
+        switching_update(t, st.obs, twist, prm.formation, prm.rules, prm.look,
                          SwitchState(st.mode, st.leaders, st.phase_f, st.phase_i,
-                                     st.unresolved, st.roll), _events(st))
+                                     st.unresolved, st.roll, st.roll_t), _events(st))
         reference_yield_update(t, st.obs, twist, prm.yld, st.yielding, _events(st))
         _account(prm, st, k, t)
         if k == prm.steps:

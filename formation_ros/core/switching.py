@@ -24,11 +24,12 @@ from .jit import jitable, norm2
 from .ll_control import ll_distances
 from .collision import REF
 from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_IN_AREA, S_LD0, S_LD1,
+                       S_YIELD_FOR,
                        S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import strategy_of
-from .virtual_robot import formation_error
+from .virtual_robot import follower_pose_for, formation_error
 from .yielding import (AUTO, DESIGNS, FIXED, LOOKAHEAD, LOOKAHEAD_FALLBACK,
                        assign_target, colliding_with_higher, colliding_with_new,
                        formation_target, leaders_for, target_geometry)
@@ -124,6 +125,48 @@ def _stalled(t, n, poses, clearance, ref, phase_f):
     return last > 0.0 and err > STALL_ERROR and err > STALL_RATIO * last
 
 
+@jitable(inline=True)
+def _progress_check(t, poses, formation, mode, phase_f, phase_i, reach, events):
+    """Every follower in VR whose progress check (_stalled) fails this step has stalled
+    (event 'stalled', its other the robot that yields for it): the lower-priority robot
+    that holds it back (_blocker, within ``reach`` = 2 (D + d) + D: the barrier keeps a robot
+    with room to brake a little beyond eq. 5's circles, so nobody collides) yields for it
+    (assumption iv); with none, it yields itself if it has two higher-priority robots to
+    follow. ``phase_i[n][S_YIELD_FOR]``: whom robot n yields for this step."""
+    prio, by_prio, clearance = formation
+    R = len(by_prio)
+    for j in range(R):
+        phase_i[by_prio[j]][S_YIELD_FOR] = -1
+    for j in range(1, R):
+        n = by_prio[j]
+        if mode[n] != VR or not _stalled(t, n, poses, clearance, REF, phase_f):
+            continue
+        holder = _blocker(n, poses, prio, clearance, REF, reach)
+        emit(events, K_STALLED, t, n, holder)
+        if holder >= 0:
+            phase_i[holder][S_YIELD_FOR] = n
+        elif j >= 2:
+            phase_i[n][S_YIELD_FOR] = n
+
+
+@jitable
+def _blocker(n, poses, prio, clearance, ref, reach):
+    """The robot that holds stalled robot n back, if it is of lower priority: the robot
+    nearest n within ``reach`` on n's side toward its formation target, -1 when there is
+    none or it is the reference or of higher priority (then n yields itself)."""
+    tx, ty = follower_pose_for(poses[ref], poses[ref][2], clearance[n][0], clearance[n][1])[:2]
+    dx, dy = tx - poses[n][0], ty - poses[n][1]
+    near, best = -1, reach
+    for m in range(len(poses)):
+        ox, oy = poses[m][0] - poses[n][0], poses[m][1] - poses[n][1]
+        rho = norm2(ox, oy)
+        if m != n and rho < best and ox * dx + oy * dy > 0.0:
+            near, best = m, rho
+    if near < 0 or near == ref or prio[near] < prio[n]:
+        return -1
+    return near
+
+
 @jitable
 def _nearer_pair(lo, a, b, a0, b0, poses, d):
     """Are leaders a, b nearer robot lo than its leaders a0, b0 by more than d (the
@@ -142,8 +185,9 @@ def _farther(lo, i, j, poses):
 
 
 @jitable(inline=True)
-def switching_update(t, poses, formation, rules, look, state, events):
-    """Fig. 1 at time t for every robot (``poses[i]`` = (x, y, theta) of robot i): phases
+def switching_update(t, poses, twists, formation, rules, look, state, events):
+    """Fig. 1 at time t for every robot (``poses[i]`` = (x, y, theta) of robot i, ``twists[i]``
+    = (v, omega) as heard: where the lookahead's rollouts start their bases): phases
     that reached their T_r end (return_to_vr), then, in priority order, a robot in VR that
     collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
@@ -155,9 +199,9 @@ def switching_update(t, poses, formation, rules, look, state, events):
     that its leaders would now be a pair nearer by more than d, switches again, to a new
     phase; a phase that carries its robot beyond R_bar - D from the reference ends there
     (range_guard, then return_to_vr), and a robot that far stays in VR, which brings it
-    back, before it may switch again; a robot in VR whose formation error stalls
-    (_stalled) switches as if it collided (stalled, then switch_to_ll); without it a robot
-    in l-l is not checked. ``formation``: priorities and slots; ``state``: SwitchState;
+    back, before it may switch again; when a robot in VR stalls (_progress_check) the
+    lower-priority robot that holds it back, or else the robot itself, switches as if it
+    collided (stalled, then switch_to_ll); without it a robot in l-l is not checked. ``formation``: priorities and slots; ``state``: SwitchState;
     events go to ``events``. (Inlined into the step loop: called, its bundles' ~130 words
     were copied onto the stack at every step, ~70 ns of a 0.5 us step; docs/performance.md.)"""
     caps = rules.caps
@@ -193,22 +237,22 @@ def switching_update(t, poses, formation, rules, look, state, events):
             mode[n] = VR
             phase_f[n][S_CHECK_T] = t           # the progress check starts afresh
             phase_f[n][S_CHECK_E] = 0.0
+    if caps.guards:
+        _progress_check(t, poses, formation, mode, phase_f, phase_i, 2.0 * (D + d) + D, events)
     for j in range(R):
         lo = by_prio[j]
-        # (a robot with fewer than two higher-priority robots has no one to yield to)
-        stalled = caps.guards and j >= 2 and mode[lo] == VR and _stalled(
-            t, lo, poses, clearance, ref, phase_f)
-        if stalled:
-            emit(events, K_STALLED, t, lo, -1)
-        elif not (caps.on_collision and colliding_with_higher(j, poses, by_prio, D, d)):
+        # the stalled robot it yields for (itself, or one it holds back): _progress_check
+        stall = phase_i[lo][S_YIELD_FOR] if caps.guards else -1
+        if stall < 0 and not (caps.on_collision and
+                              colliding_with_higher(j, poses, by_prio, D, d)):
             unresolved[lo] = 0
             continue
         if mode[lo] == LL and (not caps.guards or not colliding_with_new(
                 j, poses, by_prio, D, d, leaders[lo][0], leaders[lo][1])):
             continue
         a, b, other = leaders_for(j, poses, prio, by_prio, D, d, R_bar)
-        if other < 0:
-            other = a                   # stalled, not colliding: its nearer leader
+        if other < 0:                   # stalled, not colliding: the robot it holds back,
+            other = a if stall == lo else stall     # or for its own stall its nearer leader
         if mode[lo] == LL and not _nearer_pair(lo, a, b, leaders[lo][0], leaders[lo][1],
                                                poses, d):
             continue                    # its leaders are still the right ones
@@ -223,7 +267,8 @@ def switching_update(t, poses, formation, rules, look, state, events):
                 (lo, a, b), poses, clearance, rules, rules.design)
         elif a >= 0:
             found, kept, target, l_desired, T_phase = lookahead_design(
-                (lo, j, a, b), t, poses, formation, rules, look, state)
+                (lo, j, a, b, stall if stall != lo else -1), t, poses, twists, formation,
+                rules, look, state)
             des = LOOKAHEAD if kept else LOOKAHEAD_FALLBACK
             if found:
                 case, theta_a, theta_b, inside = target_geometry((lo, a, b), poses, clearance,
@@ -275,11 +320,9 @@ def decode_events(names, ev_i, ev_f, count):
                 out.append(Event(kind, float(ef[EF_T]), robot,
                                  l_final=(float(ef[EF_LF0]), float(ef[EF_LF1])),
                                  l_error=float(ef[EF_LERR]), **phase))
-        elif kind in (UNRESOLVED, RANGE_GUARD):
+        elif kind in (UNRESOLVED, RANGE_GUARD, STALLED):
             out.append(Event(kind, float(ef[EF_T]), robot,
                              other=names[other] if other >= 0 else ''))
-        elif kind == STALLED:
-            out.append(Event(kind, float(ef[EF_T]), robot))
         elif kind == 'input_lost':
             out.append(Event(kind, float(ef[EF_T]), robot, other=STATUS_NAMES[other]))
         elif kind in ('filtered', 'filter_stop', 'reference_yield', 'reference_resume') and \
@@ -326,7 +369,8 @@ def clearances(sc):
 
 class SwitchingLogic:
     """Fig. 1 for N robots, for a caller that speaks in names (the supervisor node).
-    ``update(t, poses)`` once per sampling step with {name: (x, y, theta)}; ``modes`` holds
+    ``update(t, poses, twists)`` once per sampling step with {name: (x, y, theta)} and
+    {name: (v, omega)}; ``modes`` holds
     the current LLAssignment of each robot in l-l, None for VR (by priority)."""
 
     def __init__(self, scenario):
@@ -341,7 +385,8 @@ class SwitchingLogic:
                                  phase_f=[[0.0] * SW_FLOATS for _ in range(R)],
                                  phase_i=[[0] * SW_INTS for _ in range(R)],
                                  unresolved=[0] * R,
-                                 roll=[[0.0] * ROLL_FLOATS for _ in range(R)])
+                                 roll=[[0.0] * ROLL_FLOATS for _ in range(R)],
+                                 roll_t=[0.0] * R)
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.formation.by_prio}
 
@@ -349,12 +394,14 @@ class SwitchingLogic:
     def mode(self):
         return self.state.mode
 
-    def update(self, t, poses):
-        """Advance the logic to time t given every robot's pose; returns this step's events."""
+    def update(self, t, poses, twists=None):
+        """Advance the logic to time t given every robot's pose and twist ({name: (v,
+        omega)}; None: every robot at rest); returns this step's events."""
         events = self.buffers
         events.count[0] = 0
         seen = [poses[n] for n in self.names]
-        switching_update(t, seen, self.formation, self.rules, self.look, self.state, events)
+        switching_update(t, seen, [twists[n] if twists else (0.0, 0.0) for n in self.names],
+                         self.formation, self.rules, self.look, self.state, events)
         n = events.count[0]
         if n == 0:
             return []

@@ -248,7 +248,7 @@ class SupervisorNode(Node):
         heard = {n: heard_from(d) for n, d in msgs.items()}
         poses = {n: (h.x, h.y, h.theta) for n, h in heard.items()}
         before = dict(self.logic.modes)
-        for ev in self.logic.update(t, poses):
+        for ev in self.logic.update(t, poses, {n: (h.v, h.omega) for n, h in heard.items()}):
             self.events.append(ev)
             self.event_pub.publish(make_event(ns, ev))
         for n in self.names:
