@@ -19,7 +19,9 @@ the paper's cycle; docs/real_bases.md.) A candidate is kept when, in the rollout
 
   * it stays 2 D + safety margin from every higher-priority robot (no contact; a lower one
     in the way yields, assumption iv) and within R_bar - D of the reference (Theorem 1,
-    with room for the rollout's coarser step);
+    with room for the rollout's coarser step), and its filter always finds a command that
+    meets every barrier (one that cannot answers a stand, which a base under limits
+    cannot make at once: the corner a contact comes from);
   * during the designed phase its commands stay within the bounds (v_bound, omega_bound,
     v_max, omega_max) and B_ll is not singular;
   * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
@@ -174,18 +176,19 @@ def _roll_pose(roll, m):
 def _filtered(m, nominal, roll, heard_t, R_bar, D, look, h):
     """Follower m's command in the rollout through its safety filter, as it runs
     (follower.follower_command): the base's fit, then the filter on every robot within
-    R_bar (the rollout's poses and speeds, heard now; its commands act at once)."""
+    R_bar (the rollout's poses and speeds, heard now; its commands act at once): (v, omega,
+    whether no command met every barrier, so that it stood)."""
     for o in range(len(roll)):
         near = o != m and norm2(roll[o][R_X] - roll[m][R_X],
                                 roll[o][R_Y] - roll[m][R_Y]) <= R_bar
         heard_t[o] = 0.0 if near else -math.inf
     v, w = model_fit(look.base, nominal)
-    v, w, _, _ = safety_filter(look.filt, (v, w), (m, _roll_pose(roll, m), roll[m][R_V]),
+    v, w, _, stood = safety_filter(look.filt, (v, w), (m, _roll_pose(roll, m), roll[m][R_V]),
                                Heard(heard_t, roll, 0.0, 0.0), InFlight(roll[0:0], 0), D,
                                command_box((roll[m][R_V], roll[m][R_W]), h,
                                            (look.v_cap, look.w_cap), look.base.limits),
                                h, look.base)
-    return v, w
+    return v, w, stood
 
 
 @jitable
@@ -254,7 +257,11 @@ def rollout(yielder, target, T_c, t, poses, twists, formation, rules, look, stat
                 cv, cw = vr_tracking_control(own, rp, ur[0], clearance[m][0],
                                              clearance[m][1], look.gain)
             if m != ref and look.filt.code != NO_FILTER:
-                cv, cw = _filtered(m, (cv, cw), roll, state.roll_t, R_bar, D, look, h)
+                cv, cw, stood = _filtered(m, (cv, cw), roll, state.roll_t, R_bar, D, look, h)
+                # a yielding robot its filter cannot serve is in a corner: under limits
+                # the stand it answers takes room the robot may not have (as a contact)
+                if m == lo and stood:
+                    return False, tau, math.inf
             roll[m][R_CV] = max(-v_cap, min(v_cap, cv))
             roll[m][R_CW] = max(-w_cap, min(w_cap, cw))
         for m in range(R):
