@@ -13,9 +13,10 @@ What a run is given is one RunParams (the scenario's bundles, each built by its 
 what it changes is one SampleState of arrays (R robots, index 0 the reference): ``pose``/
 ``obs`` (R, 3), ``trig`` (R, 2: cos, sin of each pose's heading, kept with it),
 ``applied`` and ``cmd`` (R, 2), ``queue`` (R, delay steps, 2: the commands on their way),
-the switching state (switching.py, ``roll`` and ``roll_t`` the lookahead's scratch), the controller state
-``ctl`` (R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the hold ``held_t``
-(R, R) and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts`` (len(COUNTS),),
+the switching state (switching.py, ``roll`` and ``roll_t`` the lookahead's scratch), the
+controller state ``ctl`` (R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the
+hold ``held_t`` (R, R) and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts``
+(len(COUNTS),),
 ``final`` (R, FINAL_FLOATS), the events (``ev_i``, ``ev_f`` and the counts ``ev_n`` (2,):
 events, trajectory rows) and the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3),
 ``traj_mode`` (K, R), ``yielding`` (1,: the follower the reference yields for, -1 none:

@@ -201,9 +201,10 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
     (range_guard, then return_to_vr), and a robot that far stays in VR, which brings it
     back, before it may switch again; when a robot in VR stalls (_progress_check) the
     lower-priority robot that holds it back, or else the robot itself, switches as if it
-    collided (stalled, then switch_to_ll); without it a robot in l-l is not checked. ``formation``: priorities and slots; ``state``: SwitchState;
-    events go to ``events``. (Inlined into the step loop: called, its bundles' ~130 words
-    were copied onto the stack at every step, ~70 ns of a 0.5 us step; docs/performance.md.)"""
+    collided (stalled, then switch_to_ll); without it a robot in l-l is not checked.
+    ``formation``: priorities and slots; ``state``: SwitchState; events go to ``events``.
+    (Inlined into the step loop: called, its bundles' ~130 words were copied onto the stack
+    at every step, ~70 ns of a 0.5 us step; docs/performance.md.)"""
     caps = rules.caps
     if not caps.switches:           # every robot tracks its VR; a safety filter guards
         return
