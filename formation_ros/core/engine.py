@@ -38,6 +38,7 @@ from .timebase import step_time
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
 _NO_NUMBA_SAID = False
+_REGISTERED = False          # every @jitable function registered with numba (compiled)
 
 
 @functools.lru_cache(maxsize=None)
@@ -78,10 +79,39 @@ def jit_enabled():
     return os.environ.get('FORMATION_JIT', '1') != '0'
 
 
-def compiled_cached():
-    """Is the compiled engine of this core's text, for this Python, on disk?"""
+def compiled_cached(fn=step.run_samples):
+    """Is core function ``fn`` (the engine's run_samples unless said) compiled for this
+    core's text and this Python, on disk (``compiled``)?"""
     tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
-    return any(pathlib.Path(cache_dir()).glob(f'**/*run_samples*.{tag}.nbi'))
+    return any(pathlib.Path(cache_dir()).glob(f'**/*.{fn.__name__}-*.{tag}.nbi'))
+
+
+def compiled(fn, what, about):
+    """Core function ``fn`` for numba, cached in cache_dir(), with every @jitable function
+    it calls registered (once per process): it compiles at its first call (or its
+    ``compile``), and when it is not cached yet this says so on stderr first (``what``,
+    about ``about`` long). None without numba."""
+    global _REGISTERED
+    try:
+        import numba
+    except ImportError:
+        return None
+    # always this cache (not a NUMBA_CACHE_DIR of the environment): numba keys its own by
+    # the compiled function's file alone, and would load stale code after an edit of
+    # another core file
+    numba.config.CACHE_DIR = cache_dir()
+    if not compiled_cached(fn):
+        prune_caches()
+        print(f'formation: compiling {what} (once, about {about}; cached in {cache_dir()})',
+              file=sys.stderr, flush=True)
+    if not _REGISTERED:
+        from numba.extending import register_jitable
+        for f in JITABLE:
+            # no reference counting: the core's functions never allocate, and the atomic
+            # increments of every array view passed on cost half the step (docs/performance.md)
+            register_jitable(_nrt=False, inline='always' if f in INLINED else 'never')(f)
+        _REGISTERED = True
+    return numba.njit(cache=True, nogil=True)(fn)
 
 
 def kernel(work=None, jit=None):
@@ -96,29 +126,14 @@ def kernel(work=None, jit=None):
             work <= PYTHON_FIRST_RUN_MAX and not compiled_cached():
         return step.run_samples
     if _COMPILED is None:
-        try:
-            import numba
-        except ImportError:
-            if not _NO_NUMBA_SAID:
-                print('formation: numba is not installed, so the engine runs as Python (the '
-                      'same results, slowly); bash scripts/setup.sh installs it',
-                      file=sys.stderr, flush=True)
-                _NO_NUMBA_SAID = True
-            return step.run_samples
-        # always this cache (not a NUMBA_CACHE_DIR of the environment): numba keys its own by
-        # the compiled function's file alone, and would load stale code after an edit of
-        # another core file
-        numba.config.CACHE_DIR = cache_dir()
-        if not compiled_cached():
-            prune_caches()
-            print(f'formation: compiling the engine (once, about 25 s; cached in '
-                  f'{cache_dir()})', file=sys.stderr, flush=True)
-        from numba.extending import register_jitable
-        for fn in JITABLE:
-            # no reference counting: the core's functions never allocate, and the atomic
-            # increments of every array view passed on cost half the step (docs/performance.md)
-            register_jitable(_nrt=False, inline='always' if fn in INLINED else 'never')(fn)
-        _COMPILED = numba.njit(cache=True, nogil=True)(step.run_samples)
+        _COMPILED = compiled(step.run_samples, 'the engine', '25 s')
+    if _COMPILED is None:
+        if not _NO_NUMBA_SAID:
+            print('formation: numba is not installed, so the engine runs as Python (the '
+                  'same results, slowly); bash scripts/setup.sh installs it',
+                  file=sys.stderr, flush=True)
+            _NO_NUMBA_SAID = True
+        return step.run_samples
     return _COMPILED
 
 
