@@ -22,8 +22,7 @@ from .disturbance import noise_of
 from .events import EV_FLOATS, EV_INTS
 from .follower import C_PHASE, CTL_FLOATS, MONITOR_FLAGS, law_of
 from .jit import INLINED, JITABLE
-from .ll_phase import Formation
-from .lookahead import ROLL_FLOATS, lookahead_of
+from .lookahead import lookahead_of
 from .metrics import (COUNTS, DEADLOCK_WINDOW, F_UNSETTLED, FINAL_FLOATS,
                       final_formation_errors, formation_tolerances, summarize)
 from .reference import path_of
@@ -32,7 +31,7 @@ from .robot_model import base_of, heading_trig
 from .safety_filter import NO_FILTER, filter_of
 from .scenario import Scenario, ScenarioError  # noqa: F401 (Scenario: a type hint)
 from .step import RunParams, SampleState
-from .switching import SW_FLOATS, SW_INTS, VR, decode_events, formation_of, rules_of
+from .switching import decode_events, formation_of, new_switch_state, rules_of
 from .timebase import step_time
 
 CORE = pathlib.Path(__file__).resolve().parent
@@ -138,18 +137,14 @@ def kernel(work=None, jit=None):
 
 
 def run_parameters(sc, record_every):
-    """The RunParams of a Scenario, each bundle built by the module that owns it (the
-    formation's lists as arrays)."""
-    formation = formation_of(sc)
+    """The RunParams of a Scenario, each bundle built by the module that owns it."""
     filt = filter_of(sc)
     return RunParams(
-        formation=Formation(np.array(formation.prio, dtype=np.int64),
-                            np.array(formation.by_prio, dtype=np.int64),
-                            np.array(formation.clearance, dtype=float)),
-        rules=rules_of(sc), look=lookahead_of(sc), law=law_of(sc), filt=filt, base=base_of(sc),
-        path=path_of(sc), noise=noise_of(sc), timeout=float(sc.input_timeout),
-        dt=float(sc.period), steps=int(sc.steps), record_every=int(record_every),
-        hears_all=filt.code != NO_FILTER, yld=yield_rules_of(sc), camera=camera_of(sc),
+        formation=formation_of(sc), rules=rules_of(sc), look=lookahead_of(sc), law=law_of(sc),
+        filt=filt, base=base_of(sc), path=path_of(sc), noise=noise_of(sc),
+        timeout=float(sc.input_timeout), dt=float(sc.period), steps=int(sc.steps),
+        record_every=int(record_every), hears_all=filt.code != NO_FILTER,
+        yld=yield_rules_of(sc), camera=camera_of(sc),
         late=int(sc.steps - int(DEADLOCK_WINDOW / sc.period + 0.5)))
 
 
@@ -170,9 +165,7 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
     state = SampleState(
         pose=pose, trig=trig, applied=np.zeros((S, R, 2)), obs=np.zeros((S, R, 3)),
         cmd=np.zeros((S, R, 2)), queue=np.zeros((S, R, delay_steps, 2)),
-        roll=np.zeros((S, R, ROLL_FLOATS)), roll_t=np.zeros((S, R)), mode=np.full((S, R), VR, i8),
-        leaders=np.full((S, R, 2), -1, i8), phase_f=np.zeros((S, R, SW_FLOATS)),
-        phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
+        **new_switch_state(R, (S,))._asdict(), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=final,

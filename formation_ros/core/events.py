@@ -3,6 +3,8 @@ the runner turn into ``switching.Event`` objects. One writer (``emit``) for ever
 
 import typing
 
+import numpy as np
+
 from .jit import jitable
 
 SWITCH_TO_LL = 'switch_to_ll'
@@ -59,6 +61,7 @@ def emit(events, kind, t, robot, other):
 
 
 def new_buffers(rows):
-    """EventBuffers as lists (for Python callers; the engine uses numpy arrays)."""
-    return EventBuffers([[-1] * EV_INTS for _ in range(rows)],
-                        [[0.0] * EV_FLOATS for _ in range(rows)], [0])
+    """EventBuffers of ``rows`` rows for one caller (the nodes' wrappers): numpy arrays, the
+    engine's types, so that the same buffers serve the compiled functions and Python."""
+    return EventBuffers(np.full((rows, EV_INTS), -1, np.int64), np.zeros((rows, EV_FLOATS)),
+                        np.zeros(1, np.int64))

@@ -6,13 +6,17 @@ tracking to l-l control for T_r, then back to VR; its leaders and the paper's P_
 yielding.py's. The strategy ``paper`` is that; ``lookahead`` designs P_x and T_r of each
 phase (lookahead.py) and keeps checking a robot in l-l (switching_update's docstring).
 
-``switching_update`` is the logic (jitable: the engine compiles it, the supervisor node calls
-it as Python); ``SwitchingLogic`` keeps its state for a caller that speaks in robot names.
-Robots are indices in the scenario's order (0 is the reference).
+``switching_update`` is the logic (jitable: the engine compiles it into its step loop);
+``SwitchingLogic`` keeps its state for a caller that speaks in robot names (the supervisor
+node) and calls it compiled on its own where numba is there (a design in Python takes
+seconds), else as Python, on the same arrays. Robots are indices in the scenario's order (0
+is the reference).
 """
 
 import dataclasses
 import math
+
+import numpy as np
 
 from .accessible_area import CASES
 from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, EF_THETA_B,
@@ -357,9 +361,22 @@ def rules_of(sc):
 
 
 def formation_of(sc):
-    """The Formation of a Scenario (lists; the engine makes arrays of them)."""
+    """The Formation of a Scenario, as arrays (the engine's and SwitchingLogic's)."""
     prio = [rb.priority for rb in sc.robots]
-    return Formation(prio, sorted(range(len(prio)), key=prio.__getitem__), clearances(sc))
+    return Formation(np.array(prio, dtype=np.int64),
+                     np.array(sorted(range(len(prio)), key=prio.__getitem__), dtype=np.int64),
+                     np.array(clearances(sc), dtype=float))
+
+
+def new_switch_state(R, batch=()):
+    """The SwitchState of R robots in VR, as arrays of shape ``batch`` + (R, ...) (the
+    engine's samples: ``batch`` = (S,))."""
+    i8 = np.int64
+    lead = tuple(batch) + (R,)
+    return SwitchState(mode=np.full(lead, VR, i8), leaders=np.full(lead + (2,), -1, i8),
+                       phase_f=np.zeros(lead + (SW_FLOATS,)),
+                       phase_i=np.zeros(lead + (SW_INTS,), i8), unresolved=np.zeros(lead, i8),
+                       roll=np.zeros(lead + (ROLL_FLOATS,)), roll_t=np.zeros(lead))
 
 
 def clearances(sc):
@@ -367,11 +384,17 @@ def clearances(sc):
     return [rb.clearance or (0.0, 0.0) for rb in sc.robots]
 
 
+# switching_update compiled (engine.compiled), once per process: SwitchingLogic.switching
+_COMPILED = None
+
+
 class SwitchingLogic:
     """Fig. 1 for N robots, for a caller that speaks in names (the supervisor node).
     ``update(t, poses, twists)`` once per sampling step with {name: (x, y, theta)} and
     {name: (v, omega)}; ``modes`` holds
-    the current LLAssignment of each robot in l-l, None for VR (by priority)."""
+    the current LLAssignment of each robot in l-l, None for VR (by priority). The state,
+    the formation and the events are arrays of the engine's types; ``switching`` is
+    switching_update, compiled or itself (_switching)."""
 
     def __init__(self, scenario):
         sc = self.sc = scenario
@@ -381,14 +404,37 @@ class SwitchingLogic:
         self.rules = rules_of(sc)
         self.look = lookahead_of(sc)
         R = len(self.names)
-        self.state = SwitchState(mode=[VR] * R, leaders=[[-1, -1] for _ in range(R)],
-                                 phase_f=[[0.0] * SW_FLOATS for _ in range(R)],
-                                 phase_i=[[0] * SW_INTS for _ in range(R)],
-                                 unresolved=[0] * R,
-                                 roll=[[0.0] * ROLL_FLOATS for _ in range(R)],
-                                 roll_t=[0.0] * R)
+        self.state = new_switch_state(R)
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.formation.by_prio}
+        self.switching = self._switching()
+
+    def _arguments(self, t, poses, twists):
+        """switching_update's arguments at t: ``poses`` (R, 3) and ``twists`` (R, 2) arrays in
+        the scenario's order."""
+        return (t, poses, twists, self.formation, self.rules, self.look, self.state,
+                self.buffers)
+
+    def _switching(self):
+        """switching_update compiled for this logic's arguments (at construction, loaded
+        from the engine's cache when it is there) where numba is, FORMATION_JIT is not 0 and
+        the compile cannot surprise: it is cached, or a design can happen (a design in
+        Python stalls a 100 Hz loop for seconds); else switching_update itself."""
+        global _COMPILED
+        from . import engine            # (it imports this module)
+        if not engine.jit_enabled() or not (self.rules.caps.designs or
+                                            engine.compiled_cached(switching_update)):
+            return switching_update
+        if _COMPILED is None:
+            _COMPILED = engine.compiled(switching_update, "the supervisor's switching logic",
+                                        '40 s')
+        if _COMPILED is None:           # no numba
+            return switching_update
+        import numba
+        R = len(self.names)
+        _COMPILED.compile(tuple(numba.typeof(a) for a in self._arguments(
+            0.0, np.zeros((R, 3)), np.zeros((R, 2)))))
+        return _COMPILED
 
     @property
     def mode(self):
@@ -399,9 +445,10 @@ class SwitchingLogic:
         omega)}; None: every robot at rest); returns this step's events."""
         events = self.buffers
         events.count[0] = 0
-        seen = [poses[n] for n in self.names]
-        switching_update(t, seen, [twists[n] if twists else (0.0, 0.0) for n in self.names],
-                         self.formation, self.rules, self.look, self.state, events)
+        seen = np.array([poses[n] for n in self.names], dtype=float)
+        heard = np.array([twists[n] for n in self.names], dtype=float) if twists else \
+            np.zeros((len(self.names), 2))
+        self.switching(*self._arguments(float(t), seen, heard))
         n = events.count[0]
         if n == 0:
             return []

@@ -1,0 +1,78 @@
+"""The supervisor's switching logic compiled (SwitchingLogic where numba is) against the same
+switching_update as Python: the same events and the same state, bit for bit, over a run's
+steps that include lookahead designs."""
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from formation_ros.core import switching
+from formation_ros.core.scenario import load_scenario
+from formation_ros.core.switching import SwitchingLogic, switching_update
+from formation_ros.runner import run_scenario
+
+from support import config_path
+
+numba = pytest.importorskip('numba')
+
+
+def heard(traj, names, k):
+    """Every robot's pose at record row k and a twist toward row k + 1 (finite differences:
+    what a rollout starts its base at)."""
+    dt = traj['t'][k + 1] - traj['t'][k]
+    poses, twists = {}, {}
+    for n in names:
+        (x, y, th), (x1, y1, th1) = traj['robots'][n][k], traj['robots'][n][k + 1]
+        poses[n] = (x, y, th)
+        twists[n] = (((x1 - x) * math.cos(th) + (y1 - y) * math.sin(th)) / dt,
+                     math.remainder(th1 - th, 2.0 * math.pi) / dt)
+    return poses, twists
+
+
+@pytest.mark.slow           # designs in Python, 2-5 s; compiles on a cold cache (~40 s)
+@pytest.mark.parametrize('over', [
+    [],
+    [('accel_max', 20.0), ('alpha_max', 40.0)],
+], ids=['lookahead', 'limits'])
+def test_compiled_switching_equals_the_same_function_run_as_python(over, monkeypatch):
+    """paper_outside under lookahead, fed step by step with an offline run's poses."""
+    sc = load_scenario(config_path('paper_outside'),
+                       [('strategy', 'lookahead'), ('dt', 0.01), ('duration', 4.0)] + over)
+    traj = run_scenario(sc, record_every=1)['trajectory']
+    names = list(traj['robots'])
+    monkeypatch.setenv('FORMATION_JIT', '0')
+    python = SwitchingLogic(sc)
+    monkeypatch.delenv('FORMATION_JIT')
+    compiled = SwitchingLogic(sc)
+    assert python.switching is switching_update
+    # the compiled path is taken, and it is switching_update itself, compiled
+    assert isinstance(compiled.switching, numba.core.dispatcher.Dispatcher)
+    assert compiled.switching.py_func is switching_update and compiled.switching.signatures
+    designs = []
+    for k in range(len(traj['t']) - 1):
+        poses, twists = heard(traj, names, k)
+        t = traj['t'][k]
+        got, want = compiled.update(t, poses, twists), python.update(t, poses, twists)
+        assert [e.as_dict() for e in got] == [e.as_dict() for e in want], t
+        for field in python.state._fields:
+            np.testing.assert_array_equal(getattr(compiled.state, field),
+                                          getattr(python.state, field), err_msg=field)
+        assert compiled.modes == python.modes
+        designs += [e.design for e in got if e.kind == switching.SWITCH_TO_LL]
+    assert designs and set(designs) == {'lookahead'}
+
+
+def test_a_strategy_that_never_designs_stays_python_until_the_logic_is_cached(
+        monkeypatch, tmp_path, capsys):
+    """No surprise compile: under 'paper' (no design) with nothing cached, the logic runs as
+    Python and says nothing; so it does without numba, whatever the strategy."""
+    monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))
+    paper = load_scenario(config_path('paper_outside'))
+    assert SwitchingLogic(paper).switching is switching_update
+    monkeypatch.setattr(switching, '_COMPILED', None)
+    monkeypatch.setitem(sys.modules, 'numba', None)          # import numba fails
+    designs = load_scenario(config_path('paper_outside'), [('strategy', 'lookahead')])
+    assert SwitchingLogic(designs).switching is switching_update
+    assert 'compiling' not in capsys.readouterr().err
