@@ -392,9 +392,11 @@ class SwitchingLogic:
     """Fig. 1 for N robots, for a caller that speaks in names (the supervisor node).
     ``update(t, poses, twists)`` once per sampling step with {name: (x, y, theta)} and
     {name: (v, omega)}; ``modes`` holds
-    the current LLAssignment of each robot in l-l, None for VR (by priority). The state,
-    the formation and the events are arrays of the engine's types; ``switching`` is
-    switching_update, compiled or itself (_switching)."""
+    the current LLAssignment of each robot in l-l, None for VR (by priority). The state and
+    the events are arrays of the engine's types, which ``switching`` (switching_update,
+    compiled or itself: _switching) changes in place; the poses, twists and formation it
+    is given are arrays compiled, lists in Python (which reads numpy's scalars slowly: 0.74
+    against 0.17 ms a step at 24 followers, docs/performance.md)."""
 
     def __init__(self, scenario):
         sc = self.sc = scenario
@@ -408,10 +410,13 @@ class SwitchingLogic:
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.formation.by_prio}
         self.switching = self._switching()
+        self.compiled = self.switching is not switching_update
+        if not self.compiled:
+            self.formation = Formation(*(a.tolist() for a in self.formation))
 
     def _arguments(self, t, poses, twists):
-        """switching_update's arguments at t: ``poses`` (R, 3) and ``twists`` (R, 2) arrays in
-        the scenario's order."""
+        """switching_update's arguments at t: ``poses`` (R, 3) and ``twists`` (R, 2) in the
+        scenario's order."""
         return (t, poses, twists, self.formation, self.rules, self.look, self.state,
                 self.buffers)
 
@@ -445,9 +450,10 @@ class SwitchingLogic:
         omega)}; None: every robot at rest); returns this step's events."""
         events = self.buffers
         events.count[0] = 0
-        seen = np.array([poses[n] for n in self.names], dtype=float)
-        heard = np.array([twists[n] for n in self.names], dtype=float) if twists else \
-            np.zeros((len(self.names), 2))
+        seen = [poses[n] for n in self.names]
+        heard = [twists[n] if twists else (0.0, 0.0) for n in self.names]
+        if self.compiled:
+            seen, heard = np.array(seen, dtype=float), np.array(heard, dtype=float)
         self.switching(*self._arguments(float(t), seen, heard))
         n = events.count[0]
         if n == 0:
