@@ -4,6 +4,8 @@ It does what the node graph does, in the same order and on the same floats
 (``core/step.py``); the result is the JSON contract of ``formation run --json`` (docs/json.md).
 """
 
+import math
+
 from .core.engine import simulate
 from .core.scenario import Scenario
 
@@ -24,3 +26,19 @@ def run_scenario(sc: Scenario, record_every: int | None = None,
     return dict(scenario=sc.name, parameters=dict(sc.params), dt=sc.period, duration=sc.duration,
                 steps=sc.steps, events=res['event_dicts'], metrics=res['metrics'],
                 trajectory=res['trajectory'])
+
+
+def as_heard(trajectory):
+    """A run's trajectory as a supervisor would hear it, row by row but the last: (t,
+    {robot: pose}, {robot: (v, omega)}), each twist the finite difference toward the next
+    row (the record keeps no twists); to feed SwitchingLogic a run's steps."""
+    t, robots = trajectory['t'], trajectory['robots']
+    for k in range(len(t) - 1):
+        dt = t[k + 1] - t[k]
+        poses, twists = {}, {}
+        for n, rows in robots.items():
+            (x, y, th), (x1, y1, th1) = rows[k], rows[k + 1]
+            poses[n] = (x, y, th)
+            twists[n] = (((x1 - x) * math.cos(th) + (y1 - y) * math.sin(th)) / dt,
+                         math.remainder(th1 - th, 2.0 * math.pi) / dt)
+        yield t[k], poses, twists

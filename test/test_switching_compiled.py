@@ -2,7 +2,6 @@
 switching_update as Python: the same events and the same state, bit for bit, over a run's
 steps that include lookahead designs."""
 
-import math
 import sys
 
 import numpy as np
@@ -11,24 +10,11 @@ import pytest
 from formation_ros.core import switching
 from formation_ros.core.scenario import load_scenario
 from formation_ros.core.switching import SwitchingLogic, switching_update
-from formation_ros.runner import run_scenario
+from formation_ros.runner import as_heard, run_scenario
 
 from support import config_path
 
 numba = pytest.importorskip('numba')
-
-
-def heard(traj, names, k):
-    """Every robot's pose at record row k and a twist toward row k + 1 (finite differences:
-    what a rollout starts its base at)."""
-    dt = traj['t'][k + 1] - traj['t'][k]
-    poses, twists = {}, {}
-    for n in names:
-        (x, y, th), (x1, y1, th1) = traj['robots'][n][k], traj['robots'][n][k + 1]
-        poses[n] = (x, y, th)
-        twists[n] = (((x1 - x) * math.cos(th) + (y1 - y) * math.sin(th)) / dt,
-                     math.remainder(th1 - th, 2.0 * math.pi) / dt)
-    return poses, twists
 
 
 @pytest.mark.slow           # designs in Python, 2-5 s; compiles on a cold cache (~40 s)
@@ -41,7 +27,6 @@ def test_compiled_switching_equals_the_same_function_run_as_python(over, monkeyp
     sc = load_scenario(config_path('paper_outside'),
                        [('strategy', 'lookahead'), ('dt', 0.01), ('duration', 4.0)] + over)
     traj = run_scenario(sc, record_every=1)['trajectory']
-    names = list(traj['robots'])
     monkeypatch.setenv('FORMATION_JIT', '0')
     python = SwitchingLogic(sc)
     monkeypatch.delenv('FORMATION_JIT')
@@ -51,9 +36,7 @@ def test_compiled_switching_equals_the_same_function_run_as_python(over, monkeyp
     assert isinstance(compiled.switching, numba.core.dispatcher.Dispatcher)
     assert compiled.switching.py_func is switching_update and compiled.switching.signatures
     designs = []
-    for k in range(len(traj['t']) - 1):
-        poses, twists = heard(traj, names, k)
-        t = traj['t'][k]
+    for t, poses, twists in as_heard(traj):
         got, want = compiled.update(t, poses, twists), python.update(t, poses, twists)
         assert [e.as_dict() for e in got] == [e.as_dict() for e in want], t
         for field in python.state._fields:
