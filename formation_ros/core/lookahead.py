@@ -1,6 +1,6 @@
 """The designed strategy's l-l phase ('lookahead'): P_x and T_r chosen at each switch by
-rolling the core's own laws forward (jitable; the engine compiles it, the supervisor calls
-it as Python).
+rolling the core's own laws forward (jitable; the engine compiles it, and the supervisor's
+SwitchingLogic where numba is: as Python a design takes seconds).
 
 The paper (sec. IV) notes that "the number of collision can be decreased by modifying
 l_13^d, l_23^d and T_r in each occurrence". Here each occurrence is designed: candidate
