@@ -3,9 +3,10 @@
 ``@jitable`` marks a plain Python function, and returns it unchanged: the nodes call it as
 Python (a robot's computer needs no compiler), while ``core.engine`` registers every marked
 function with numba and compiles the step loop that calls them, so the runner, the batch
-and the nodes run one text of each equation. (The supervisor's switching logic, whose
-designs take seconds in Python, is compiled the same way where numba is: SwitchingLogic.) A marked function uses only what both sides
-read alike: floats, ints, tuples, and ``a[i][j]`` indexing of lists or numpy arrays.
+and the nodes run one text of each equation (the supervisor's switching logic, whose
+designs take seconds in Python, is compiled the same way where numba is: SwitchingLogic).
+A marked function uses only what both sides read alike: floats, ints, tuples, and
+``a[i][j]`` indexing of lists or numpy arrays.
 """
 
 import math
