@@ -39,6 +39,15 @@ def feed(logic, steps):
     return times, events
 
 
+def python_logic(sc):
+    """SwitchingLogic as Python (built with FORMATION_JIT=0)."""
+    os.environ['FORMATION_JIT'] = '0'
+    try:
+        return SwitchingLogic(sc)
+    finally:
+        del os.environ['FORMATION_JIT']
+
+
 def percentile(xs, q):
     s = sorted(xs)
     return s[min(len(s) - 1, int(q * len(s)))]
@@ -67,9 +76,7 @@ def main():
     built = time.perf_counter() - t0
     assert compiled.switching is not switching_update, 'not compiled (numba? FORMATION_JIT?)'
     print(f'compiled logic built (compile or cache load) in {built:.2f} s')
-    os.environ['FORMATION_JIT'] = '0'
-    python = SwitchingLogic(sc)
-    del os.environ['FORMATION_JIT']
+    python = python_logic(sc)
     result = {}
     for name, logic in (('compiled', compiled), ('python', python)):
         times, events = feed(logic, steps)
@@ -98,13 +105,15 @@ def main():
               f'{tc[k] * ms:.2f} ms ({tc[k] / args.budget:.2f} of the budget)')
     if args.profile and designs:
         k = max(designs, key=lambda k: tp[k])
-        replay = SwitchingLogic(sc)             # compiled up to the step, then as Python
+        replay = SwitchingLogic(sc)             # compiled up to the step,
         for t, poses, twists in steps[:k]:
             replay.update(t, poses, twists)
-        replay.switching = switching_update
+        python = python_logic(sc)               # then as Python from its state
+        for mine, theirs in zip(python.state, replay.state):
+            mine[...] = theirs
         prof = cProfile.Profile()
         prof.enable()
-        replay.update(*steps[k])
+        python.update(*steps[k])
         prof.disable()
         print(f'profile of the Python design step at t = {steps[k][0]:.2f} s:')
         pstats.Stats(prof).sort_stats('tottime').print_stats(12)
