@@ -22,8 +22,7 @@ from .disturbance import noise_of
 from .events import EV_FLOATS, EV_INTS
 from .follower import C_PHASE, CTL_FLOATS, MONITOR_FLAGS, law_of
 from .jit import INLINED, JITABLE
-from .ll_phase import Formation
-from .lookahead import ROLL_FLOATS, lookahead_of
+from .lookahead import lookahead_of
 from .metrics import (COUNTS, DEADLOCK_WINDOW, F_UNSETTLED, FINAL_FLOATS,
                       final_formation_errors, formation_tolerances, summarize)
 from .reference import path_of
@@ -32,12 +31,13 @@ from .robot_model import base_of, heading_trig
 from .safety_filter import NO_FILTER, filter_of
 from .scenario import Scenario, ScenarioError  # noqa: F401 (Scenario: a type hint)
 from .step import RunParams, SampleState
-from .switching import SW_FLOATS, SW_INTS, VR, decode_events, formation_of, rules_of
+from .switching import decode_events, formation_of, new_switch_state, rules_of
 from .timebase import step_time
 
 CORE = pathlib.Path(__file__).resolve().parent
 _COMPILED = None
 _NO_NUMBA_SAID = False
+_REGISTERED = False          # every @jitable function registered with numba (compiled)
 
 
 @functools.lru_cache(maxsize=None)
@@ -78,10 +78,39 @@ def jit_enabled():
     return os.environ.get('FORMATION_JIT', '1') != '0'
 
 
-def compiled_cached():
-    """Is the compiled engine of this core's text, for this Python, on disk?"""
+def compiled_cached(fn=step.run_samples):
+    """Is core function ``fn`` (the engine's run_samples unless said) compiled for this
+    core's text and this Python, on disk (``compiled``)?"""
     tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
-    return any(pathlib.Path(cache_dir()).glob(f'**/*run_samples*.{tag}.nbi'))
+    return any(pathlib.Path(cache_dir()).glob(f'**/*.{fn.__name__}-*.{tag}.nbi'))
+
+
+def compiled(fn, what, about):
+    """Core function ``fn`` for numba, cached in cache_dir(), with every @jitable function
+    it calls registered (once per process): it compiles at its first call (or its
+    ``compile``), and when it is not cached yet this says so on stderr first (``what``,
+    about ``about`` long). None without numba."""
+    global _REGISTERED
+    try:
+        import numba
+    except ImportError:
+        return None
+    # always this cache (not a NUMBA_CACHE_DIR of the environment): numba keys its own by
+    # the compiled function's file alone, and would load stale code after an edit of
+    # another core file
+    numba.config.CACHE_DIR = cache_dir()
+    if not compiled_cached(fn):
+        prune_caches()
+        print(f'formation: compiling {what} (once, about {about}; cached in {cache_dir()})',
+              file=sys.stderr, flush=True)
+    if not _REGISTERED:
+        from numba.extending import register_jitable
+        for f in JITABLE:
+            # no reference counting: the core's functions never allocate, and the atomic
+            # increments of every array view passed on cost half the step (docs/performance.md)
+            register_jitable(_nrt=False, inline='always' if f in INLINED else 'never')(f)
+        _REGISTERED = True
+    return numba.njit(cache=True, nogil=True)(fn)
 
 
 def kernel(work=None, jit=None):
@@ -96,45 +125,26 @@ def kernel(work=None, jit=None):
             work <= PYTHON_FIRST_RUN_MAX and not compiled_cached():
         return step.run_samples
     if _COMPILED is None:
-        try:
-            import numba
-        except ImportError:
-            if not _NO_NUMBA_SAID:
-                print('formation: numba is not installed, so the engine runs as Python (the '
-                      'same results, slowly); bash scripts/setup.sh installs it',
-                      file=sys.stderr, flush=True)
-                _NO_NUMBA_SAID = True
-            return step.run_samples
-        # always this cache (not a NUMBA_CACHE_DIR of the environment): numba keys its own by
-        # the compiled function's file alone, and would load stale code after an edit of
-        # another core file
-        numba.config.CACHE_DIR = cache_dir()
-        if not compiled_cached():
-            prune_caches()
-            print(f'formation: compiling the engine (once, about 25 s; cached in '
-                  f'{cache_dir()})', file=sys.stderr, flush=True)
-        from numba.extending import register_jitable
-        for fn in JITABLE:
-            # no reference counting: the core's functions never allocate, and the atomic
-            # increments of every array view passed on cost half the step (docs/performance.md)
-            register_jitable(_nrt=False, inline='always' if fn in INLINED else 'never')(fn)
-        _COMPILED = numba.njit(cache=True, nogil=True)(step.run_samples)
+        _COMPILED = compiled(step.run_samples, 'the engine', '25 s')
+    if _COMPILED is None:
+        if not _NO_NUMBA_SAID:
+            print('formation: numba is not installed, so the engine runs as Python (the '
+                  'same results, slowly); bash scripts/setup.sh installs it',
+                  file=sys.stderr, flush=True)
+            _NO_NUMBA_SAID = True
+        return step.run_samples
     return _COMPILED
 
 
 def run_parameters(sc, record_every):
-    """The RunParams of a Scenario, each bundle built by the module that owns it (the
-    formation's lists as arrays)."""
-    formation = formation_of(sc)
+    """The RunParams of a Scenario, each bundle built by the module that owns it."""
     filt = filter_of(sc)
     return RunParams(
-        formation=Formation(np.array(formation.prio, dtype=np.int64),
-                            np.array(formation.by_prio, dtype=np.int64),
-                            np.array(formation.clearance, dtype=float)),
-        rules=rules_of(sc), look=lookahead_of(sc), law=law_of(sc), filt=filt, base=base_of(sc),
-        path=path_of(sc), noise=noise_of(sc), timeout=float(sc.input_timeout),
-        dt=float(sc.period), steps=int(sc.steps), record_every=int(record_every),
-        hears_all=filt.code != NO_FILTER, yld=yield_rules_of(sc), camera=camera_of(sc),
+        formation=formation_of(sc), rules=rules_of(sc), look=lookahead_of(sc), law=law_of(sc),
+        filt=filt, base=base_of(sc), path=path_of(sc), noise=noise_of(sc),
+        timeout=float(sc.input_timeout), dt=float(sc.period), steps=int(sc.steps),
+        record_every=int(record_every), hears_all=filt.code != NO_FILTER,
+        yld=yield_rules_of(sc), camera=camera_of(sc),
         late=int(sc.steps - int(DEADLOCK_WINDOW / sc.period + 0.5)))
 
 
@@ -155,9 +165,7 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
     state = SampleState(
         pose=pose, trig=trig, applied=np.zeros((S, R, 2)), obs=np.zeros((S, R, 3)),
         cmd=np.zeros((S, R, 2)), queue=np.zeros((S, R, delay_steps, 2)),
-        roll=np.zeros((S, R, ROLL_FLOATS)), roll_t=np.zeros((S, R)), mode=np.full((S, R), VR, i8),
-        leaders=np.full((S, R, 2), -1, i8), phase_f=np.zeros((S, R, SW_FLOATS)),
-        phase_i=np.zeros((S, R, SW_INTS), i8), unresolved=np.zeros((S, R), i8), ctl=ctl,
+        **new_switch_state(R, (S,))._asdict(), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=final,
