@@ -27,4 +27,14 @@ fi
 # (scripts/test.sh does) so the executables run this checkout's code.
 "$VENV/bin/python" -m pip install -q --no-deps --force-reinstall "$ROOT" >/dev/null 2>&1 \
   || "$VENV/bin/python" -m pip install --no-deps --force-reinstall "$ROOT"
+# the supervisor's switching logic compiled once (nodes never compile on their own: 40-85 s
+# at a node's start would stall a graph's start); cached afterwards, then this takes ~2 s
+if [ "$base" -eq 0 ]; then
+  (cd / && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -c "
+from formation_ros.core.scenario import load_scenario
+from formation_ros.core.switching import compile_switching
+from formation_ros.paths import resolve_config
+compile_switching(load_scenario(resolve_config('paper_outside'), [('strategy', 'lookahead')]))") \
+    || echo "formation_ros: the switching logic was not compiled (it runs as Python)" >&2
+fi
 echo "formation_ros: set up in $VENV"

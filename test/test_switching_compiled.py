@@ -30,7 +30,7 @@ def test_compiled_switching_equals_the_same_function_run_as_python(over, monkeyp
     monkeypatch.setenv('FORMATION_JIT', '0')
     python = SwitchingLogic(sc)
     monkeypatch.delenv('FORMATION_JIT')
-    compiled = SwitchingLogic(sc)
+    compiled = SwitchingLogic(sc, compile=True)
     assert python.switching is switching_update
     # the compiled path is taken, and it is switching_update itself, compiled
     assert isinstance(compiled.switching, numba.core.dispatcher.Dispatcher)
@@ -47,15 +47,19 @@ def test_compiled_switching_equals_the_same_function_run_as_python(over, monkeyp
     assert designs and set(designs) == {'lookahead'}
 
 
-def test_a_strategy_that_never_designs_stays_python_until_the_logic_is_cached(
-        monkeypatch, tmp_path, capsys):
-    """No surprise compile: under 'paper' (no design) with nothing cached, the logic runs as
-    Python and says nothing; so it does without numba, whatever the strategy."""
+def test_the_logic_stays_python_until_it_is_cached(monkeypatch, tmp_path, capsys):
+    """No compile at a node's start: with nothing cached the logic runs as Python, silent
+    under 'paper' (no design), and under 'lookahead' one line says so and how to compile
+    it; so it does without numba, whatever the strategy."""
     monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))
     paper = load_scenario(config_path('paper_outside'))
     assert SwitchingLogic(paper).switching is switching_update
-    monkeypatch.setattr(switching, '_COMPILED', None)
-    monkeypatch.setitem(sys.modules, 'numba', None)          # import numba fails
+    assert capsys.readouterr().err == ''
     designs = load_scenario(config_path('paper_outside'), [('strategy', 'lookahead')])
     assert SwitchingLogic(designs).switching is switching_update
+    err = capsys.readouterr().err
+    assert 'runs as Python' in err and 'compile_switching' in err and 'compiling' not in err
+    monkeypatch.setattr(switching, '_COMPILED', None)
+    monkeypatch.setitem(sys.modules, 'numba', None)          # import numba fails
+    assert SwitchingLogic(designs, compile=True).switching is switching_update
     assert 'compiling' not in capsys.readouterr().err

@@ -9,6 +9,7 @@ Python instead (slow; for checking that both agree).
 import dataclasses
 import functools
 import hashlib
+import inspect
 import math
 import os
 import pathlib
@@ -80,9 +81,16 @@ def jit_enabled():
 
 def compiled_cached(fn=step.run_samples):
     """Is core function ``fn`` (the engine's run_samples unless said) compiled for this
-    core's text and this Python, on disk (``compiled``)?"""
+    core's text, this Python and this copy of the package, on disk (``compiled``)? numba
+    keeps each source folder's functions apart (the checkout's and an installed copy's: a
+    node that found the other's would compile at its start)."""
     tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
-    return any(pathlib.Path(cache_dir()).glob(f'**/*.{fn.__name__}-*.{tag}.nbi'))
+    try:
+        from numba.core.caching import _CacheLocator
+        where = _CacheLocator.get_suitable_cache_subpath(inspect.getfile(fn))
+    except ImportError:             # no numba: nothing compiled to load
+        return False
+    return any((pathlib.Path(cache_dir()) / where).glob(f'*.{fn.__name__}-*.{tag}.nbi'))
 
 
 def compiled(fn, what, about):

@@ -15,6 +15,7 @@ is the reference).
 
 import dataclasses
 import math
+import sys
 
 import numpy as np
 
@@ -389,6 +390,12 @@ def clearances(sc):
 _COMPILED = None
 
 
+def compile_switching(scenario):
+    """Compile the supervisor's switching logic for ``scenario``'s bundles into the engine's
+    cache (once: later SwitchingLogic loads it); True when it is compiled."""
+    return SwitchingLogic(scenario, compile=True).compiled
+
+
 class SwitchingLogic:
     """Fig. 1 for N robots, for a caller that speaks in names (the supervisor node).
     ``update(t, poses, twists)`` once per sampling step with {name: (x, y, theta)} and
@@ -399,7 +406,7 @@ class SwitchingLogic:
     is given are arrays compiled, lists in Python (which reads numpy's scalars slowly: 0.74
     against 0.17 ms a step at 24 followers, docs/performance.md)."""
 
-    def __init__(self, scenario):
+    def __init__(self, scenario, compile=None):
         sc = self.sc = scenario
         self.names = [rb.name for rb in sc.robots]
         self.index = {n: i for i, n in enumerate(self.names)}
@@ -410,7 +417,7 @@ class SwitchingLogic:
         self.state = new_switch_state(R)
         self.buffers = new_buffers(2 * R)
         self.modes = {self.names[i]: None for i in self.formation.by_prio}
-        self.switching = self._switching()
+        self.switching = self._switching(compile)
         self.compiled = self.switching is not switching_update
         if not self.compiled:
             self.formation = Formation(*(a.tolist() for a in self.formation))
@@ -421,15 +428,23 @@ class SwitchingLogic:
         return (t, poses, twists, self.formation, self.rules, self.look, self.state,
                 self.buffers)
 
-    def _switching(self):
-        """switching_update compiled for this logic's arguments (at construction, loaded
-        from the engine's cache when it is there) where numba is, FORMATION_JIT is not 0 and
-        the compile cannot surprise: it is cached, or a design can happen (a design in
-        Python stalls a 100 Hz loop for seconds); else switching_update itself."""
+    def _switching(self, compile=None):
+        """switching_update compiled for this logic's arguments (at construction) where
+        numba is and FORMATION_JIT is not 0, when it is cached (then it loads in 0.4 s) or
+        ``compile`` asks; else switching_update itself, and where a design can happen one
+        line says so (a design in Python stalls a 100 Hz loop for seconds). A node does not
+        compile on its own: 40-85 s at its start would stall a graph's start (a run script's
+        processes wait for each other; test_faults' 60 s to start was missed so);
+        ``compile_switching`` compiles it once."""
         global _COMPILED
         from . import engine            # (it imports this module)
-        if not engine.jit_enabled() or not (self.rules.caps.designs or
-                                            engine.compiled_cached(switching_update)):
+        if not engine.jit_enabled() or compile is False:
+            return switching_update
+        if not compile and not engine.compiled_cached(switching_update):
+            if self.rules.caps.designs:
+                print("formation: the supervisor's switching logic runs as Python (not "
+                      'compiled yet: formation_ros.core.switching.compile_switching, or '
+                      'bash scripts/setup.sh, compiles it once)', file=sys.stderr, flush=True)
             return switching_update
         if _COMPILED is None:
             _COMPILED = engine.compiled(switching_update, "the supervisor's switching logic",
