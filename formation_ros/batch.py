@@ -81,7 +81,7 @@ def draw_samples(flat, n, seed, spread_xy, spread_theta, max_tries=1000):
 def batch_sample(folder, i, overrides=()):
     """The Scenario of sample i of the batch written in ``folder``: the start the batch drew
     (its file, overrides, seed and spreads, as summary.json has them) and the sample's
-    noise (noise_seed + i, as run_chunk gives it), to run it alone and look at it;
+    noise (sample_noise_seed, as run_chunk gives it), to run it alone and look at it;
     ``overrides`` (key, value) on top."""
     import json
     from .paths import resolve_config
@@ -99,7 +99,7 @@ def batch_sample(folder, i, overrides=()):
     draws = iter_draws(flat, summary['seed'], summary['spread_xy'], summary['spread_theta'])
     for _ in range(i + 1):
         cand, _ = next(draws)
-    cand['noise_seed'] = scenario_from_parameters(cand).noise_seed + i
+    cand['noise_seed'] = sample_noise_seed(scenario_from_parameters(cand), i)
     cand.update(overrides)
     return scenario_from_parameters(cand)
 
@@ -138,7 +138,12 @@ def run_chunk(flat, first, starts):
     return [sample_row(first + k, names, start, res, sc.duration)
             for k, (start, res) in enumerate(zip(starts, simulate(
                 sc, starts, progress=False,
-                seeds=[sc.noise_seed + first + k for k in range(len(starts))])))]
+                seeds=[sample_noise_seed(sc, first + k) for k in range(len(starts))])))]
+
+
+def sample_noise_seed(sc, i):
+    """The odometry noise's seed of a batch's sample i: the scenario's noise_seed + i."""
+    return sc.noise_seed + i
 
 
 @contextlib.contextmanager

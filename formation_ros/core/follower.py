@@ -19,10 +19,10 @@ from .events import (K_FILTER_STOP, K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUM
 from .disturbance import InFlight
 from .hold import Heard, hold_fresh, hold_put
 from .jit import jitable
-from .limits import apply_limits, command_box
+from .limits import apply_limits
 from .ll_control import LLPhase, ll_control, ll_distances
-from .robot_model import base_of, model_fit
-from .safety_filter import filter_of, safety_filter
+from .robot_model import base_of
+from .safety_filter import filter_of, filter_stage
 from .switching import decode_events
 from .terminal_attractor import Attractor, attractor_gain, attractor_of
 from .virtual_robot import vr_tracking_control
@@ -155,10 +155,9 @@ def follower_command(ctl, n, inp, clearance, law, filt, heard, flight, base, dt)
     v, w, status, singular, dist = nominal_command(ctl, inp, clearance, law)
     filtered, stopped = -1, False
     if status == ST_OK:
-        v, w = model_fit(base, (v, w))
-        v, w, filtered, stopped = safety_filter(
-            filt, (v, w), (n, inp.own, ctl[C_V]), heard, flight, law.D,
-            command_box((ctl[C_V], ctl[C_W]), dt, law.bounds, base.limits), dt, base)
+        v, w, filtered, stopped = filter_stage(filt, base, (v, w), (n, inp.own),
+                                               (ctl[C_V], ctl[C_W]), heard, flight, law.D,
+                                               law.bounds, dt)
     v, w, singular, saturated, limited = finish_command(ctl, v, w, singular, law.bounds, dt,
                                                         base.limits)
     return CommandResult(v, w, status, singular, saturated, limited, filtered, stopped, dist)

@@ -48,9 +48,8 @@ from .params import Param, ScenarioError
 from .reference import Path, path_command, path_of
 from .disturbance import InFlight
 from .hold import Heard
-from .limits import command_box
-from .robot_model import Base, base_of, model_fit, model_predict
-from .safety_filter import NO_FILTER, Filter, filter_of, safety_filter
+from .robot_model import Base, base_of, model_predict
+from .safety_filter import NO_FILTER, Filter, filter_of, filter_stage
 from .strategy import STRATEGIES
 from .terminal_attractor import Attractor, attractor_gain, attractor_of
 from .virtual_robot import follower_pose_for, formation_error, vr_tracking_control
@@ -175,19 +174,16 @@ def _roll_pose(roll, m):
 @jitable
 def _filtered(m, nominal, roll, heard_t, R_bar, D, look, h):
     """Follower m's command in the rollout through its safety filter, as it runs
-    (follower.follower_command): the base's fit, then the filter on every robot within
+    (safety_filter.filter_stage, the follower's own): the filter on every robot within
     R_bar (the rollout's poses and speeds, heard now; its commands act at once): (v, omega,
     whether no command met every barrier, so that it stood)."""
     for o in range(len(roll)):
         near = o != m and norm2(roll[o][R_X] - roll[m][R_X],
                                 roll[o][R_Y] - roll[m][R_Y]) <= R_bar
         heard_t[o] = 0.0 if near else -math.inf
-    v, w = model_fit(look.base, nominal)
-    v, w, _, stood = safety_filter(look.filt, (v, w), (m, _roll_pose(roll, m), roll[m][R_V]),
-                               Heard(heard_t, roll, 0.0, 0.0), InFlight(roll[0:0], 0), D,
-                               command_box((roll[m][R_V], roll[m][R_W]), h,
-                                           (look.v_cap, look.w_cap), look.base.limits),
-                               h, look.base)
+    v, w, _, stood = filter_stage(look.filt, look.base, nominal, (m, _roll_pose(roll, m)),
+                                  (roll[m][R_V], roll[m][R_W]), Heard(heard_t, roll, 0.0, 0.0),
+                                  InFlight(roll[0:0], 0), D, (look.v_cap, look.w_cap), h)
     return v, w, stood
 
 

@@ -17,8 +17,11 @@ rate, R_bar: the barrier filters' shared numbers).
 
 import typing
 
+from .jit import jitable
+from .limits import command_box
 from .params import Param, check_choice, joined
 from .registry import codes, dispatch, modules
+from .robot_model import model_fit
 from .strategy import STRATEGIES
 
 FILTERS = modules('no_filter', 'safety_layer', 'cbf')
@@ -71,3 +74,15 @@ safety_filter = dispatch(
     'filt.own',
     doc='The stage of ``filt`` (a Filter) on the nominal (v, omega): (v, omega, by, stopped) '
         '(module docstring).')
+
+
+@jitable
+def filter_stage(filt, base, nominal, me, u_prev, heard, flight, D, bounds, dt):
+    """A follower's nominal command through the stage as the pipeline runs it (the
+    follower's, and the lookahead's rollouts): the base's fit (robot_model.model_fit), then
+    the filter of ``filt`` within the commands that saturation at ``bounds`` and the base's
+    limits leave unchanged from the last command ``u_prev`` (limits.command_box); ``me`` =
+    (the follower's index, its pose): (v, omega, by, stopped)."""
+    v, w = model_fit(base, nominal)
+    return safety_filter(filt, (v, w), (me[0], me[1], u_prev[0]), heard, flight, D,
+                         command_box(u_prev, dt, bounds, base.limits), dt, base)

@@ -34,7 +34,7 @@ from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_IN_AREA, S_
                        Formation, SwitchingRules, SwitchState)
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import strategy_of
-from .virtual_robot import follower_pose_for, formation_error
+from .virtual_robot import formation_error
 from .yielding import (AUTO, DESIGNS, FIXED, LOOKAHEAD, LOOKAHEAD_FALLBACK,
                        assign_target, colliding_with_higher, colliding_with_new,
                        formation_target, leaders_for, target_geometry)
@@ -159,7 +159,7 @@ def _blocker(n, poses, prio, clearance, ref, reach):
     """The robot that holds stalled robot n back, if it is of lower priority: the robot
     nearest n within ``reach`` on n's side toward its formation target, -1 when there is
     none or it is the reference or of higher priority (then n yields itself)."""
-    tx, ty = follower_pose_for(poses[ref], poses[ref][2], clearance[n][0], clearance[n][1])[:2]
+    tx, ty = formation_target(poses[ref], clearance[n])[:2]
     dx, dy = tx - poses[n][0], ty - poses[n][1]
     near, best = -1, reach
     for m in range(len(poses)):
