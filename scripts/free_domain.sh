@@ -2,11 +2,21 @@
 # run of the script holds (two graphs on one domain would mix their messages; the sim also
 # refuses to run beside another graph). The lock is kept while the sourcing shell (and the
 # processes it starts) live; the lock files are in ${TMPDIR:-/tmp}.
+# A domain the user set is locked too where it is free (FORMATION_DOMAIN_HELD=1 where another
+# run of the script holds it): run_graph.sh refuses then, before starting anything, since
+# discovery alone can miss a busy graph (seen: a 1.5 s look missed one stepping at full load).
+_formation_lock() {   # $1: domain id; 0 if this shell now holds its lock
+  exec {FORMATION_DOMAIN_LOCK}>>"${TMPDIR:-/tmp}/formation_ros-domain-$1.lock" || return 1
+  flock -n "$FORMATION_DOMAIN_LOCK" && return 0
+  exec {FORMATION_DOMAIN_LOCK}>&-; return 1
+}
+FORMATION_DOMAIN_HELD=0
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   for _id in $(seq 42 101) $(seq 1 41); do
-    exec {FORMATION_DOMAIN_LOCK}>"${TMPDIR:-/tmp}/formation_ros-domain-$_id.lock" || continue
-    if flock -n "$FORMATION_DOMAIN_LOCK"; then export ROS_DOMAIN_ID=$_id; break; fi
-    exec {FORMATION_DOMAIN_LOCK}>&-
+    if _formation_lock "$_id"; then export ROS_DOMAIN_ID=$_id; break; fi
   done
   unset _id
+elif ! _formation_lock "$ROS_DOMAIN_ID"; then
+  FORMATION_DOMAIN_HELD=1
 fi
+unset -f _formation_lock

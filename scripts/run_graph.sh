@@ -16,7 +16,7 @@
 # process failed. ROS_DOMAIN_ID is overridable; logs go to the run's folder.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-forced_domain="${ROS_DOMAIN_ID:-}"   # set by the user: no lock keeps another run off it
+forced_domain="${ROS_DOMAIN_ID:-}"   # set by the user: locked where free (free_domain.sh)
 source "$here/free_domain.sh"     # a ROS domain of this run's own, unless one is set
 source "$here/env.sh"
 # one node per process: Fast DDS writes each message in the publishing thread instead of
@@ -127,9 +127,18 @@ stop_recorder() {
 }
 trap 'stop_all; stop_recorder; exit 130' INT TERM
 
-# a domain the user set may hold another graph already (no lock of free_domain.sh keeps it
-# off): look before starting anything, and refuse in one line (exit 3, as the sim does)
+# a domain the user set may hold another graph already: another run of this script holds its
+# lock (free_domain.sh), or, started otherwise, discovery shows it; look before starting
+# anything, and refuse in one line (exit 3, as the sim does). A host's part (--only) shares
+# the domain with the other parts by design.
 if [ -n "$forced_domain" ] && [ -z "$only" ]; then
+  if [ "$FORMATION_DOMAIN_HELD" = 1 ]; then
+    echo "formation_ros: another graph runs on ROS_DOMAIN_ID $ROS_DOMAIN_ID (another run of" \
+         "run_graph.sh holds its lock, ${TMPDIR:-/tmp}/formation_ros-domain-$ROS_DOMAIN_ID.lock):" \
+         "its messages would mix with this run's; refused before starting anything. Run on a" \
+         "domain of its own (unset ROS_DOMAIN_ID: run_graph.sh picks a free one)" >&2
+    exit 3
+  fi
   python - "$ROS_DOMAIN_ID" <<'PY' || exit 3
 import os, sys, time
 import rclpy

@@ -147,7 +147,7 @@ def test_a_second_graph_on_the_domain_is_refused():
 @pytest.mark.slow
 def test_run_graph_takes_a_domain_no_other_run_holds(tmp_path):
     """scripts/free_domain.sh (run_graph.sh sources it): 42 held by another run -> 43; a
-    domain the user set is kept."""
+    domain the user set is kept, and locked: held by another run, it is said held."""
     script = os.path.join(os.path.dirname(__file__), '..', 'scripts', 'free_domain.sh')
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     env['TMPDIR'] = str(tmp_path)
@@ -158,9 +158,16 @@ def test_run_graph_takes_a_domain_no_other_run_holds(tmp_path):
         assert got.stdout.split() == ['43']
     got = subprocess.run(['bash', '-c', show], env=env, capture_output=True, text=True)
     assert got.stdout.split() == ['42']                                 # free again
-    got = subprocess.run(['bash', '-c', show], env={**env, 'ROS_DOMAIN_ID': '7'},
+    show_held = f'source {script}; echo $ROS_DOMAIN_ID $FORMATION_DOMAIN_HELD'
+    got = subprocess.run(['bash', '-c', show_held], env={**env, 'ROS_DOMAIN_ID': '7'},
                          capture_output=True, text=True)
-    assert got.stdout.split() == ['7']
+    assert got.stdout.split() == ['7', '0']
+    # a domain the user set that another run holds: kept, and said held (run_graph.sh refuses)
+    with open(tmp_path / 'formation_ros-domain-7.lock', 'w') as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        got = subprocess.run(['bash', '-c', show_held], env={**env, 'ROS_DOMAIN_ID': '7'},
+                             capture_output=True, text=True)
+        assert got.stdout.split() == ['7', '1']
 
 
 @pytest.mark.slow           # outside_run compiles the engine on a cold cache
