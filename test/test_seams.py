@@ -127,7 +127,7 @@ import formation_ros
 from formation_ros.core import lookahead as L
 from formation_ros.core.collision import REF
 from formation_ros.core.disturbance import InFlight
-from formation_ros.core.hold import Heard
+from formation_ros.core.hold import Heard, held_rows
 from formation_ros.core.ll_phase import SW_FLOATS, SW_INTS, VR, SwitchState
 from formation_ros.core.robot_model import base_of
 from formation_ros.core.safety_layer import speed_barrier
@@ -158,7 +158,7 @@ for model in ('unicycle', 'slow_wheels'):
     held = [[0.0, 40.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 0.0],
             [0.0, 6.0, 0.0, 0.0]]
     v = speed_barrier((30.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0),
-                      Heard([0.0] * 3, held, 1.0, 0.0), InFlight([], 0), sc.D,
+                      Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), sc.D,
                       (sc.safety_margin, sc.safety_rate, 0.0), sc.dt, base_of(sc))[0]
     out[model] = dict(speed=speed, rolled=rolled, barrier_v=v)
 print(json.dumps(out))

@@ -22,6 +22,7 @@ from .camera import FRAME_FLOATS, VIEW_FLOATS, Sight, camera_of, camera_start, f
 from .disturbance import noise_of
 from .events import EV_FLOATS, EV_INTS
 from .follower import C_PHASE, CTL_FLOATS, MONITOR_FLAGS, law_of
+from .hold import HELD_FLOATS
 from .jit import INLINED, JITABLE
 from .lookahead import lookahead_of
 from .metrics import (COUNTS, DEADLOCK_WINDOW, F_UNSETTLED, FINAL_FLOATS,
@@ -172,10 +173,11 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
                     dtype=float).reshape(S, R, 2)
     state = SampleState(
         pose=pose, trig=trig, applied=np.zeros((S, R, 2)), obs=np.zeros((S, R, 3)),
+        obs_trig=np.zeros((S, R, 2)),
         cmd=np.zeros((S, R, 2)), queue=np.zeros((S, R, delay_steps, 2)),
         **new_switch_state(R, (S,))._asdict(), ctl=ctl,
         active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
-        held=np.zeros((S, R, R, 4)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
+        held=np.zeros((S, R, R, HELD_FLOATS)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=final,
         ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
         ev_n=np.zeros((S, 2), i8), traj_t=np.zeros((S, traj_rows)),

@@ -17,7 +17,7 @@ import typing
 from .events import (K_FILTER_STOP, K_FILTERED, K_INPUT_LOST, K_LIMITED, K_RESUMED,
                      K_SATURATED, K_SINGULAR, STATUS_NAMES, emit, new_buffers)
 from .disturbance import InFlight
-from .hold import Heard, hold_fresh, hold_put
+from .hold import HELD_FLOATS, Heard, hold_fresh, hold_put
 from .jit import jitable
 from .limits import apply_limits
 from .ll_control import LLPhase, ll_control, ll_distances
@@ -287,14 +287,16 @@ class InputHold:
         self.timeout = timeout
         self.index = {n: i for i, n in enumerate(names)}
         self.held_t = [-math.inf] * len(names)
-        self.held = [[0.0] * 4 for _ in names]
+        self.held = [[0.0] * HELD_FLOATS for _ in names]
 
     def knows(self, name):
         """Is ``name`` a robot this hold keeps (one of the scenario's)?"""
         return name in self.index
 
     def put(self, name, t, state):
-        hold_put(self.held_t, self.held, self.index[name], t, state[0], state[1])
+        th = state[0][2]
+        hold_put(self.held_t, self.held, self.index[name], t, state[0], state[1],
+                 (math.cos(th), math.sin(th)))
 
     def get(self, name, now):
         m = self.index[name]

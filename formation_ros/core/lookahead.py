@@ -47,7 +47,7 @@ from .ll_phase import LL, S_LD0, S_LD1, S_T0, S_TR
 from .params import Param, ScenarioError
 from .reference import Path, path_command, path_of
 from .disturbance import InFlight
-from .hold import Heard
+from .hold import H_COS, H_SIN, Heard
 from .robot_model import Base, base_of, model_predict
 from .safety_filter import NO_FILTER, Filter, filter_of, filter_stage
 from .strategy import STRATEGIES
@@ -62,13 +62,16 @@ MAX_ROLLOUTS = 48
 # the sine of the angle under which P_x sees the two leaders, at least (B_ll conditioned)
 MIN_SINE = 0.1
 TOL_CONVERGED = 0.25        # the rollout's |z_e| at its end [m]
-# the rollout's state per robot (``roll``, R rows): pose, the command applied (v, omega),
-# the l-l phase (z0 (2), alpha (2), l_desired (2), end time from the rollout's start,
-# leaders (2)), command (2)
-ROLL_LAYOUT = ('x', 'y', 'theta', 'v', 'omega', 'z0a', 'z0b', 'alpha_a', 'alpha_b', 'l_da',
-               'l_db', 't_end', 'leader_a', 'leader_b', 'cmd_v', 'cmd_omega')
-(R_X, R_Y, R_TH, R_V, R_W, R_Z0A, R_Z0B, R_AA, R_AB, R_LDA, R_LDB, R_TEND, R_LA, R_LB, R_CV,
- R_CW) = range(len(ROLL_LAYOUT))
+# the rollout's state per robot (``roll``, R rows): pose, the speed applied, the heading's
+# cos and sin (its first columns as hold.Heard's ``held``: the filter reads the rollout as
+# what it holds), the turn rate applied, the l-l phase (z0 (2), alpha (2), l_desired (2), end
+# time from the rollout's start, leaders (2)), command (2)
+ROLL_LAYOUT = ('x', 'y', 'theta', 'v', 'cos_theta', 'sin_theta', 'omega', 'z0a', 'z0b',
+               'alpha_a', 'alpha_b', 'l_da', 'l_db', 't_end', 'leader_a', 'leader_b', 'cmd_v',
+               'cmd_omega')
+(R_X, R_Y, R_TH, R_V, R_COS, R_SIN, R_W, R_Z0A, R_Z0B, R_AA, R_AB, R_LDA, R_LDB, R_TEND, R_LA,
+ R_LB, R_CV, R_CW) = range(len(ROLL_LAYOUT))
+assert (R_COS, R_SIN) == (H_COS, H_SIN)
 ROLL_FLOATS = len(ROLL_LAYOUT)
 
 PARAMETERS = {
@@ -214,6 +217,8 @@ def rollout(yielder, target, T_c, t, poses, twists, formation, rules, look, stat
         roll[m][R_X] = poses[m][0]
         roll[m][R_Y] = poses[m][1]
         roll[m][R_TH] = poses[m][2]
+        roll[m][R_COS] = math.cos(poses[m][2])
+        roll[m][R_SIN] = math.sin(poses[m][2])
         roll[m][R_V] = twists[m][0]
         roll[m][R_W] = twists[m][1]
         roll[m][R_TEND] = -1.0
@@ -262,12 +267,14 @@ def rollout(yielder, target, T_c, t, poses, twists, formation, rules, look, stat
             roll[m][R_CW] = max(-w_cap, min(w_cap, cw))
         for m in range(R):
             pose = _roll_pose(roll, m)
-            nxt, _, u, _ = model_predict(look.base, pose, (math.cos(pose[2]), math.sin(pose[2])),
-                                      (roll[m][R_CV], roll[m][R_CW]),
-                                      (roll[m][R_V], roll[m][R_W]), h)
+            nxt, trig, u, _ = model_predict(look.base, pose, (roll[m][R_COS], roll[m][R_SIN]),
+                                         (roll[m][R_CV], roll[m][R_CW]),
+                                         (roll[m][R_V], roll[m][R_W]), h)
             roll[m][R_X] = nxt[0]
             roll[m][R_Y] = nxt[1]
             roll[m][R_TH] = nxt[2]
+            roll[m][R_COS] = trig[0]
+            roll[m][R_SIN] = trig[1]
             roll[m][R_V] = u[0]
             roll[m][R_W] = u[1]
         for m in range(R):

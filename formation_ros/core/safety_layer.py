@@ -60,7 +60,7 @@ import math
 
 from .camera import camera_of, frame_age
 from .collision import REF
-from .hold import heard_fresh
+from .hold import H_COS, H_SIN, heard_fresh
 from .jit import jitable, norm2
 from .kinematics import TWO_PI
 from .robot_model import base_of, model_predict_flight, model_response, speed_lag
@@ -220,8 +220,8 @@ def steer_bound(me, heard, n, ahead, body, brake, V_brake, gamma, dt):
         if m == n or m == REF or not heard_fresh(heard, m):
             continue
         held = heard.held[m]
-        gap, off, B_now = stop_point_gap(me, held, (math.cos(held[2]), math.sin(held[2])),
-                                         ahead, body, brake)
+        gap, off, B_now = stop_point_gap(me, held, (held[H_COS], held[H_SIN]), ahead, body,
+                                         brake)
         gx, gy = gap
         sx, sy = gx + travel * e0, gy + travel * e1
         dist = norm2(sx, sy)
@@ -301,14 +301,14 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
     v met every barrier so that it stands) for the ``nominal`` (v, omega) of follower
     ``me`` = (its index, its pose, its last v), from the robots it holds (``heard``:
-    ``held[m]`` = x, y, theta, v heard at ``held_t[m]``); ``common`` = (margin, gamma,
-    R_bar), R_bar > 0 adds the range barrier. Commands act len(sent) steps of ``dt`` late
-    (``flight``: the commands this follower sent that have not acted yet). The barriers
-    are taken where the command will act: the follower's pose after those commands (the
-    base's model steps them), the others moved on at their heard velocity; on the
-    velocity the base's model gives for the command (model_response); and for every
-    heading it turns through during its own step (a barrier linear in e . n holds over an
-    interval of it when it holds at its two ends). ``age``: how old a camera's pose can
+    ``held[m]`` = x, y, theta, v, cos and sin of theta heard at ``held_t[m]``); ``common`` =
+    (margin, gamma, R_bar), R_bar > 0 adds the range barrier. Commands act len(sent) steps
+    of ``dt`` late (``flight``: the commands this follower sent that have not acted yet). The
+    barriers are taken where the command will act: the follower's pose after those commands
+    (the base's model steps them), the others moved on at their heard velocity; on the
+    velocity the base's model gives for the command (model_response); and for every heading
+    it turns through during its own step (a barrier linear in e . n holds over an interval of
+    it when it holds at its two ends). ``age``: how old a camera's pose can
     be; each gap is then taken that much of the other's travel smaller, and the robot's
     speed kept to what its share of the gap covers in that time (its own pose is as old).
     ``lag``: the base's speed lag [s] (robot_model.speed_lag)."""
@@ -357,8 +357,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         if m == n or not heard_fresh(heard, m):
             continue
         held = heard.held[m]
-        vm, tm = held[3], held[2]
-        ctm, stm = math.cos(tm), math.sin(tm)
+        vm, ctm, stm = held[3], held[H_COS], held[H_SIN]
         dx = x - held[0] - vm * ctm * ahead
         dy = y - held[1] - vm * stm * ahead
         rho = norm2(dx, dy)

@@ -11,11 +11,12 @@ before the first).
 
 What a run is given is one RunParams (the scenario's bundles, each built by its module);
 what it changes is one SampleState of arrays (R robots, index 0 the reference): ``pose``/
-``obs`` (R, 3), ``trig`` (R, 2: cos, sin of each pose's heading, kept with it),
+``obs`` (R, 3), ``trig`` and ``obs_trig`` (R, 2: cos, sin of each pose's heading and of each
+heading as read, kept with them),
 ``applied`` and ``cmd`` (R, 2), ``queue`` (R, delay steps, 2: the commands on their way),
 the switching state (switching.py, ``roll`` and ``roll_t`` the lookahead's scratch), the
 controller state ``ctl`` (R, CTL_FLOATS), the monitor's ``active`` (R, MONITOR_FLAGS), the
-hold ``held_t`` (R, R) and ``held`` (R, R, 4), the metrics (``metrics.py``), ``counts``
+hold ``held_t`` (R, R) and ``held`` (R, R, HELD_FLOATS), the metrics (``metrics.py``), ``counts``
 (len(COUNTS),),
 ``final`` (R, FINAL_FLOATS), the events (``ev_i``, ``ev_f`` and the counts ``ev_n`` (2,):
 events, trajectory rows) and the trajectory ``traj_t`` (K,), ``traj`` (K, R, 3),
@@ -26,6 +27,7 @@ camera.Sight) and ``seen`` (R, 2: each robot's twist as the camera's view has it
 camera.py). A batch is the same SampleState with a leading sample axis.
 """
 
+import math
 import typing
 
 from .camera import Camera, Sight, camera_act, camera_observe
@@ -78,6 +80,7 @@ class SampleState(typing.NamedTuple):
     trig: object
     applied: object
     obs: object
+    obs_trig: object
     cmd: object
     queue: object
     roll: object
@@ -130,14 +133,23 @@ def _pose(a, n):
 
 
 @jitable(inline=True)
-def _observe(obs, pose, noise, seed, k):
+def _read_heading(obs, obs_trig, n, theta):
+    """Robot n's heading as the graph reads it, with its cos and sin: taken once a step for
+    every follower that hears n (hold_put keeps them)."""
+    obs[n][2] = theta
+    obs_trig[n][0] = math.cos(theta)
+    obs_trig[n][1] = math.sin(theta)
+
+
+@jitable(inline=True)
+def _observe(obs, obs_trig, pose, noise, seed, k):
     """Every pose as odometry reports it at step k (noise, then the heading through a
     quaternion), into ``obs``."""
     for n in range(len(pose)):
         seen = observed_pose(_pose(pose, n), noise[0], noise[1], seed, k, n)
         obs[n][0] = seen[0]
         obs[n][1] = seen[1]
-        obs[n][2] = wire_heading(seen[2])
+        _read_heading(obs, obs_trig, n, wire_heading(seen[2]))
 
 
 @jitable(inline=True)
@@ -152,7 +164,7 @@ def _look(prm, st, seed, k):
     ``st.seen``): the odometry of this step, or with a camera its last frame predicted to
     now with the commands since (camera.py)."""
     if not prm.camera.on:
-        _observe(st.obs, st.pose, prm.noise, seed, k)
+        _observe(st.obs, st.obs_trig, st.pose, prm.noise, seed, k)
         return
     sight = _sight(st)
     for n in range(len(st.pose)):
@@ -160,16 +172,19 @@ def _look(prm, st, seed, k):
                                (st.applied[n][0], st.applied[n][1]), prm.noise, seed, k)
         st.obs[n][0] = p[0]
         st.obs[n][1] = p[1]
-        st.obs[n][2] = wire_heading(p[2])
+        _read_heading(st.obs, st.obs_trig, n, wire_heading(p[2]))
         st.seen[n][0] = tw[0]
         st.seen[n][1] = tw[1]
 
 
 @jitable(inline=True)
-def _relay(held_t, held, obs, applied, n, m, t, R_bar):
-    """Robot m's state reaches follower n while the two are within R_bar."""
+def _relay(held_t, held, st, applied, n, m, t, R_bar):
+    """Robot m's state as ``st`` (a sample's state) reads it reaches follower n while the two
+    are within R_bar."""
+    obs = st.obs
     if robot_distance(obs[n], obs[m]) <= R_bar:
-        hold_put(held_t, held, m, t, _pose(obs, m), applied[m][0])
+        hold_put(held_t, held, m, t, _pose(obs, m), applied[m][0],
+                 (st.obs_trig[m][0], st.obs_trig[m][1]))
 
 
 @jitable(inline=True)
@@ -206,11 +221,11 @@ def _relay_to(prm, st, twist, n, ll, a, b, t):
     if prm.hears_all:               # a safety filter hears every robot within R_bar
         for m in range(len(st.pose)):
             if m != n:
-                _relay(st.held_t[n], st.held[n], st.obs, twist, n, m, t, R_bar)
+                _relay(st.held_t[n], st.held[n], st, twist, n, m, t, R_bar)
     else:
         for m in heard_by(REF, ll, a, b):
             if m >= 0:
-                _relay(st.held_t[n], st.held[n], st.obs, twist, n, m, t, R_bar)
+                _relay(st.held_t[n], st.held[n], st, twist, n, m, t, R_bar)
 
 
 @jitable(inline=True)
@@ -283,7 +298,8 @@ def run_sample(prm, span, seed, st):
         reference_yield_update(t, st.obs, twist, prm.yld, st.yielding, _events(st))
         _account(prm, st, k, t)
         if k == prm.steps:
-            _observe(st.obs, st.pose, Noise(0.0, 0.0), seed, k)   # the true poses, as read
+            # the true poses, as read
+            _observe(st.obs, st.obs_trig, st.pose, Noise(0.0, 0.0), seed, k)
             final_formation_errors(st.obs, REF, prm.formation.clearance, st.final)
             break
         # within the limits from its own last command (what the reference node knows; the
