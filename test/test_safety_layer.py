@@ -275,3 +275,34 @@ def test_a_follower_facing_across_the_line_to_a_reference_driving_away_opens_slo
                            Heard([0.0] * 2, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
                            (MARGIN, GAMMA, 25.0), DT, LIMITED)[0]
     assert -10.0 < along < 0.0 and along < across <= 0.0
+
+
+def range_runaway(base, lag, v0=13.0, w0=-3.0, seconds=3.0, turn_back=math.inf):
+    """The farthest a fast follower gets from a reference at rest (R_bar 25) when it starts
+    22 m off across the line at v0, turning outward at w0, and asks to go on (its nominal:
+    full speed, the same turn; after ``turn_back`` s the reverse turn), each command through
+    the barrier, its base stepped by its model."""
+    pose, trig, u = (0.0, -22.0, 0.0), (1.0, 0.0), (v0, w0)
+    far = 0.0
+    for k in range(int(seconds / DT)):
+        held = [[0.0, 0.0, 0.0, 0.0], [pose[0], pose[1], pose[2], u[0]]]
+        w_nom = w0 if k * DT < turn_back else -w0
+        v, w, _, _ = speed_barrier((v0, w_nom), (1, pose, u[0]), Heard([0.0] * 2, held_rows(held),
+                                   1.0, 0.0), InFlight([], 0), D, (MARGIN, GAMMA, 25.0), DT,
+                                   base, 0.0, lag)
+        pose, trig, u, _ = model_step(base, pose, trig, (v, w), u, DT)
+        far = max(far, math.hypot(pose[0], pose[1]))
+    return far
+
+
+@pytest.mark.parametrize('turn_back', [0.3, math.inf])
+def test_a_fast_follower_turning_outward_stays_within_R_bar_though_its_turn_goes_on(turn_back):
+    """Paper_inside (d), seed 112, sample 87 in small: at 13 m/s and 3 rad/s outward, 3 m
+    inside R_bar, a base with a motor lag (0.1 s) and alpha_max keeps turning outward for
+    ~0.2 s after its command turns back; the range's opening is taken over the headings it
+    turns through until it is at rest (stop_chord_turn), so it stays inside (taken over the
+    step's headings alone it reached 25.25 m and 25.47 m)."""
+    own = [()] * len(MODEL_CODES)
+    own[MODEL_CODES['diff_drive']] = (4.0, 20.0, 0.1)
+    base = Base(MODEL_CODES['diff_drive'], Limits(0.0, 0.0, 20.0, 40.0), tuple(own))
+    assert range_runaway(base, speed_lag(base, DT), turn_back=turn_back) < 25.0

@@ -49,7 +49,9 @@ A barrier below zero (in the margin) may not fall further but need not rise at o
 (``decay``). A robot that no speed serves, or that the barriers hold at a stand, turns in
 place to face along the line to the robot that holds it (from there a speed takes it away).
 Theorem 1's range barrier, with limits, takes the reference's travel away while the
-follower turns to face along the line to it (``align_time``). Under a camera a gap shrinks
+follower turns to face along the line to it (``align_time``), and its opening on every
+heading the base turns through until its stop point's chord (``stop_chord_turn``): a base
+that cannot stop turning at once swings on outward while it brakes. Under a camera a gap shrinks
 by the other's travel in a frame's age, the range's by both robots', and the robot goes no
 faster toward another, on any heading it may have had in that age, than its share of the
 gap covers in it. Without limits, lag or camera all of this is the barrier above, bit for
@@ -263,14 +265,34 @@ def turn_mod(x):
 
 
 @jitable
-def _sweep(theta, w, lag):
-    """The headings the robot has while a command acts, theta to theta + omega lag, as
-    _bearings reads them: (cos, sin) at both ends, the arc's start, its length, and the
-    cosine of half of it and BEARING_SLACK (-inf when that passes pi). The same for every
-    robot heard: taken once a step, not once a robot (their sines were most of the
-    filter's time)."""
+def stop_chord_turn(base, w, v, lag):
+    """How far the chord to the stop point of a base braking hardest from (v, ``w``) turns
+    from its heading: half the turn it makes until it is at rest (its turn goes on for its
+    lag ``lag`` [s], then brakes at alpha_max; it moves for lag + |v| / accel_max)."""
+    accel, alpha = base.limits[2], base.limits[3]
+    t_move = lag + (abs(v) / accel if accel > 0.0 else 0.0)
+    turn = w * min(t_move, lag)
+    rest = t_move - lag
+    if rest > 0.0:
+        if alpha > 0.0:
+            t_b = min(rest, abs(w) / alpha)
+            turn += w * t_b - math.copysign(0.5 * alpha * t_b * t_b, w)
+        else:
+            turn += w * rest
+    return 0.5 * turn
+
+
+@jitable
+def _sweep(theta, w, lag, rest=0.0):
+    """The headings the robot has while a command acts, theta to theta + omega lag (and
+    ``rest`` further: the turn its base makes while it brakes), as _bearings reads them:
+    (cos, sin) at both ends, the arc's start, its length, and the cosine of half of it and
+    BEARING_SLACK (-inf when that passes pi). The same for every robot heard: taken once a
+    step, not once a robot (their sines were most of the filter's time)."""
     end = theta + w * lag
-    arc = abs(w * lag)
+    if rest != 0.0:
+        end += rest
+    arc = abs(end - theta) if rest != 0.0 else abs(w * lag)
     half = 0.5 * arc + BEARING_SLACK
     return ((math.cos(theta), math.sin(theta)), (math.cos(end), math.sin(end)),
             min(theta, end), arc, math.cos(half) if half < math.pi else -math.inf)
@@ -343,10 +365,14 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             w_e = w_hi
         w = (w_e - c_w) / k_w
     # the headings of this step, the same against every robot heard (_sweep): its own
-    # step, and under a camera every heading it may have had since its pose was taken
+    # step; braking, those its base turns through until its turn stops too (``stop_turn``:
+    # its stop point and its opening from the reference swing on while it brakes,
+    # turn_rest); and under a camera every heading it may have had since its pose was taken
     # (turning at its rate, and the heading's noise)
     w_e = k_w * w + c_w
     turn = _sweep(th, w_e, dt)
+    stop_turn = _sweep(th, w_e, dt, stop_chord_turn(base, w_e, v_now, lag)) if braking \
+        else turn
     seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
     if age > 0.0:
         span = abs(w_e) * age + HEADING_SLACK
@@ -383,6 +409,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # their bearings over the step and closing speeds are not read
             a_lo, a_hi = _bearings(turn, nx, ny)
             toward = vm * (ctm * nx + stm * ny)     # m's speed along n
+        r_lo, r_hi = a_lo, a_hi                     # the bearings of the range's opening
+        if braking and m == REF:
+            r_lo, r_hi = _bearings(stop_turn, nx, ny)
         h_out = 0.0
         if m == REF:
             h_out = R_bar - margin - rho        # the range barrier's gap
@@ -405,7 +434,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             own = max(-v_now * a_lo, -v_now * a_hi)         # its own share of the closing
             # the reference never yields: the follower takes all of it
             c_max = closing_bound(h, toward + own, a_e, lag, gamma, dt)
-            c_out = closing_bound(h_out, -toward - min(-v_now * a_lo, -v_now * a_hi), a_e,
+            c_out = closing_bound(h_out, -toward - min(-v_now * r_lo, -v_now * r_hi), a_e,
                                   lag, gamma, dt)
         if m == REF or not braking:
             # the closing speed toward m at most c_max (of two followers: this one's own
@@ -449,9 +478,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         if m == REF and R_bar > 0.0:
             # the range barrier: h = R_bar - margin - rho, the opening speed at most c_out
             br = c_out + toward
-            lo, hi, lo_by, hi_by = _bound(-a_lo * k_v, -br + a_lo * c_v, m, lo, hi, lo_by,
+            lo, hi, lo_by, hi_by = _bound(-r_lo * k_v, -br + r_lo * c_v, m, lo, hi, lo_by,
                                           hi_by)
-            lo, hi, lo_by, hi_by = _bound(-a_hi * k_v, -br + a_hi * c_v, m, lo, hi, lo_by,
+            lo, hi, lo_by, hi_by = _bound(-r_hi * k_v, -br + r_hi * c_v, m, lo, hi, lo_by,
                                           hi_by)
     if lo <= v <= hi:
         return v, w, -1, False
