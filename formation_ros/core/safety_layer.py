@@ -365,9 +365,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             w_e = w_hi
         w = (w_e - c_w) / k_w
     # the headings of this step, the same against every robot heard (_sweep): its own
-    # step; braking, those its base turns through until its turn stops too (``stop_turn``:
-    # its stop point and its opening from the reference swing on while it brakes,
-    # turn_rest); and under a camera every heading it may have had since its pose was taken
+    # step; braking, to the reference's range, those its base turns through until its stop
+    # point's chord too (``stop_turn``: its opening swings on while it brakes,
+    # stop_chord_turn); and under a camera every heading it may have had since its pose was taken
     # (turning at its rate, and the heading's noise)
     w_e = k_w * w + c_w
     turn = _sweep(th, w_e, dt)
