@@ -295,14 +295,23 @@ def range_runaway(base, lag, v0=13.0, w0=-3.0, seconds=3.0, turn_back=math.inf):
     return far
 
 
-@pytest.mark.parametrize('turn_back', [0.3, math.inf])
-def test_a_fast_follower_turning_outward_stays_within_R_bar_though_its_turn_goes_on(turn_back):
-    """Paper_inside (d), seed 112, sample 87 in small: at 13 m/s and 3 rad/s outward, 3 m
-    inside R_bar, a base with a motor lag (0.1 s) and alpha_max keeps turning outward for
-    ~0.2 s after its command turns back; the range's opening is taken over the headings it
-    turns through until it is at rest (stop_chord_turn), so it stays inside (taken over the
-    step's headings alone it reached 25.25 m and 25.47 m)."""
+def lagging_diff_drive():
+    """Condition (b)'s base: a diff drive (wheel base 4 m, wheels 20 m/s, motor lag 0.1 s)
+    with accel_max 20, alpha_max 40."""
     own = [()] * len(MODEL_CODES)
     own[MODEL_CODES['diff_drive']] = (4.0, 20.0, 0.1)
-    base = Base(MODEL_CODES['diff_drive'], Limits(0.0, 0.0, 20.0, 40.0), tuple(own))
+    return Base(MODEL_CODES['diff_drive'], Limits(0.0, 0.0, 20.0, 40.0), tuple(own))
+
+
+@pytest.mark.parametrize('turn_back', [0.3, math.inf])
+@pytest.mark.parametrize('world', ['diff_drive (b)', 'limits (a)'])
+def test_a_fast_follower_turning_outward_stays_within_R_bar_though_its_turn_goes_on(world,
+                                                                                   turn_back):
+    """Paper_inside (d), seed 112, sample 87 in small: at 13 m/s and 3 rad/s outward, 3 m
+    inside R_bar, a base with a motor lag and alpha_max keeps turning outward after its
+    command turns back (after 0.3 s, or never): the range's opening is taken over the
+    headings it turns through until it is at rest (stop_chord_turn), and its stop point may
+    not be steered outward faster than the range's slack allows (range_steer_bound). With
+    neither it reached 25.25 / 25.47 m on (b), 25.43 / 25.78 m on (a) (R_bar 25)."""
+    base = lagging_diff_drive() if world.startswith('diff') else LIMITED
     assert range_runaway(base, speed_lag(base, DT), turn_back=turn_back) < 25.0

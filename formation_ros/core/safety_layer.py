@@ -239,6 +239,36 @@ def steer_bound(me, heard, n, ahead, body, brake, V_brake, gamma, dt):
 
 
 @jitable
+def range_steer_bound(me, ref, ahead, brake, V_brake, common, dt):
+    """The turn rates (lo, hi) of the base over the next step that keep Theorem 1's stop
+    point (``me``, ``brake`` as stop_point_gap's; braking hardest, to ``V_brake``) within
+    what the range's barrier may lose in a step, G = R_bar - margin - |s - p_r|, G(next) >=
+    decay G (``ref``: the reference as held, moved on ``ahead`` at its heard velocity, and
+    a step's travel of it taken off): braking cannot move a stop point sideways, so a fast
+    robot may not steer it outward faster than the slack allows (the heading's tangent)."""
+    x, y, c, s, v_now = me
+    A, lag = brake
+    margin, gamma, R_bar = common
+    vr = ref[3]
+    px, py = ref[0] + vr * ref[H_COS] * ahead, ref[1] + vr * ref[H_SIN] * ahead
+    r_now = stop_travel(v_now, A, lag, 0.0)
+    G_now = R_bar - margin - norm2(x + r_now * c - px, y + r_now * s - py)
+    travel = stop_travel(V_brake, A, lag, dt)
+    sx, sy = x + travel * c - px, y + travel * s - py
+    dist = norm2(sx, sy)
+    lo, hi = -math.inf, math.inf
+    if dist == 0.0:
+        return lo, hi
+    g = travel * (-sx * s + sy * c) / dist * dt        # d|s - p_r| per unit of turn rate
+    room = R_bar - margin - dist - abs(vr) * dt - decay(G_now, gamma, dt) * G_now
+    if g > PERPENDICULAR:
+        hi = room / g
+    elif g < -PERPENDICULAR:
+        lo = room / g
+    return lo, hi
+
+
+@jitable
 def align_time(base, e_n):
     """How long a base whose heading has e . n = ``e_n`` takes to face along the line n
     (forwards or back): a turn at alpha_max from rest and back to rest, 2 sqrt(err /
@@ -356,6 +386,10 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         if accel > 0.0:
             V_brake = min(v_now + accel * dt, max(v_now - accel * dt, c_v))
         w_lo, w_hi = steer_bound(me_stop, heard, n, ahead, body, brake, V_brake, gamma, dt)
+        if R_bar > 0.0 and heard_fresh(heard, REF):
+            r_lo, r_hi = range_steer_bound(me_stop, heard.held[REF], ahead, brake, V_brake,
+                                           common, dt)
+            w_lo, w_hi = max(w_lo, r_lo), min(w_hi, r_hi)
         w_e = k_w * w + c_w
         if w_lo > w_hi:
             w_e = 0.5 * (w_lo + w_hi)
