@@ -72,7 +72,7 @@ def main():
           f'dt {sc.period:g} (offline run {time.perf_counter() - t0:.1f} s)')
     steps = list(as_heard(run['trajectory']))
     t0 = time.perf_counter()
-    compiled = SwitchingLogic(sc)
+    compiled = SwitchingLogic(sc, compile=True)     # a node only loads it cached
     built = time.perf_counter() - t0
     assert compiled.switching is not switching_update, 'not compiled (numba? FORMATION_JIT?)'
     print(f'compiled logic built (compile or cache load) in {built:.2f} s')
