@@ -82,6 +82,16 @@ procargs=(--layout "$layout")
 [ "$live" -eq 1 ] && procargs+=(--live)
 [ -n "$only" ] && procargs+=(--only "$only")
 processes="$(formation processes "$config" "${sets[@]}" "${procargs[@]}")" || exit 2
+# a domain the user set that another run of this script holds (its lock, free_domain.sh):
+# refused before anything is made or started (a host's part, --only, shares its domain with
+# the other parts by design)
+if [ -n "$forced_domain" ] && [ -z "$only" ] && [ "$FORMATION_DOMAIN_HELD" = 1 ]; then
+  echo "formation_ros: another graph runs on ROS_DOMAIN_ID $ROS_DOMAIN_ID (another run of" \
+       "run_graph.sh holds its lock, ${TMPDIR:-/tmp}/formation_ros-domain-$ROS_DOMAIN_ID.lock):" \
+       "its messages would mix with this run's; refused before starting anything. Run on a" \
+       "domain of its own (unset ROS_DOMAIN_ID: run_graph.sh picks a free one)" >&2
+  exit 3
+fi
 mkdir -p "$out"
 export ROS_LOG_DIR="$out/ros_log"
 
@@ -127,18 +137,10 @@ stop_recorder() {
 }
 trap 'stop_all; stop_recorder; exit 130' INT TERM
 
-# a domain the user set may hold another graph already: another run of this script holds its
-# lock (free_domain.sh), or, started otherwise, discovery shows it; look before starting
-# anything, and refuse in one line (exit 3, as the sim does). A host's part (--only) shares
-# the domain with the other parts by design.
+# a domain the user set may hold another graph started otherwise (not by this script, whose
+# lock is looked at above): discovery shows it; look before starting anything, and refuse in
+# one line (exit 3, as the sim does)
 if [ -n "$forced_domain" ] && [ -z "$only" ]; then
-  if [ "$FORMATION_DOMAIN_HELD" = 1 ]; then
-    echo "formation_ros: another graph runs on ROS_DOMAIN_ID $ROS_DOMAIN_ID (another run of" \
-         "run_graph.sh holds its lock, ${TMPDIR:-/tmp}/formation_ros-domain-$ROS_DOMAIN_ID.lock):" \
-         "its messages would mix with this run's; refused before starting anything. Run on a" \
-         "domain of its own (unset ROS_DOMAIN_ID: run_graph.sh picks a free one)" >&2
-    exit 3
-  fi
   python - "$ROS_DOMAIN_ID" <<'PY' || exit 3
 import os, sys, time
 import rclpy

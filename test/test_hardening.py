@@ -5,7 +5,9 @@ domain."""
 import fcntl
 import math
 import os
+import shutil
 import subprocess
+import tempfile
 
 import pytest
 
@@ -168,6 +170,25 @@ def test_run_graph_takes_a_domain_no_other_run_holds(tmp_path):
         got = subprocess.run(['bash', '-c', show_held], env={**env, 'ROS_DOMAIN_ID': '7'},
                              capture_output=True, text=True)
         assert got.stdout.split() == ['7', '1']
+    # another user's lock file (root's, 0644): usable for the lock (read), not said held
+    # unless it is
+    if os.geteuid() == 0 and shutil.which('setpriv'):
+        shared = tempfile.mkdtemp(prefix='formation-locks-')     # others may enter /tmp/...
+        try:
+            os.chmod(shared, 0o755)
+            lock = os.path.join(shared, 'formation_ros-domain-7.lock')
+            open(lock, 'w').close()
+            as_nobody = ['setpriv', '--reuid', '65534', '--regid', '65534', '--clear-groups',
+                         'bash', '-c', show_held]
+            env_n = {**env, 'ROS_DOMAIN_ID': '7', 'TMPDIR': shared}
+            got = subprocess.run(as_nobody, env=env_n, capture_output=True, text=True)
+            assert got.stdout.split() == ['7', '0'] and not got.stderr, got.stderr
+            with open(lock) as held:
+                fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                got = subprocess.run(as_nobody, env=env_n, capture_output=True, text=True)
+                assert got.stdout.split() == ['7', '1'], got.stderr
+        finally:
+            shutil.rmtree(shared)
 
 
 @pytest.mark.slow           # outside_run compiles the engine on a cold cache

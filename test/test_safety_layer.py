@@ -12,7 +12,8 @@ from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.limits import Limits
 from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step, speed_lag
 from formation_ros.core.safety_layer import (closing_bound, half_decayed, speed_barrier,
-                                             stop_point_gap, stop_travel, stopping_interval)
+                                             stop_point_gap, stop_travel, stopping_interval,
+                                             turn_while_stopping)
 
 D, MARGIN, GAMMA, R_BAR = 2.25, 0.25, 4.0, 60.0
 DT = 1e-3
@@ -310,8 +311,38 @@ def test_a_fast_follower_turning_outward_stays_within_R_bar_though_its_turn_goes
     """Paper_inside (d), seed 112, sample 87 in small: at 13 m/s and 3 rad/s outward, 3 m
     inside R_bar, a base with a motor lag and alpha_max keeps turning outward after its
     command turns back (after 0.3 s, or never): the range's opening is taken over the
-    headings it turns through until it is at rest (stop_chord_turn), and its stop point may
+    headings it turns through while it stops (turn_while_stopping), and its stop point may
     not be steered outward faster than the range's slack allows (range_steer_bound). With
-    neither it reached 25.25 / 25.47 m on (b), 25.43 / 25.78 m on (a) (R_bar 25)."""
+    neither it reached 25.25 / 25.47 m on (b), 25.43 / 25.78 m on (a) (R_bar 25); with both
+    22.21 / 24.46 m and 23.69 / 24.78 m."""
     base = lagging_diff_drive() if world.startswith('diff') else LIMITED
     assert range_runaway(base, speed_lag(base, DT), turn_back=turn_back) < 25.0
+
+
+def test_the_chord_to_a_braking_bases_stop_point_lies_within_the_turn_while_it_stops():
+    """turn_while_stopping: a base braking hardest from (v, w), its speed and turn going on
+    for the lag and then braking at accel_max and alpha_max, comes to rest on a bearing
+    between its own heading and that turn (and past half of it where the turn stops
+    first: half alone would miss it)."""
+    base = Base(MODEL_CODES['unicycle'], Limits(0.0, 0.0, 20.0, 40.0), ((),))
+    h = 1e-4
+    past_half = 0
+    for v in (3.0, 8.0, 13.0):
+        for w in (-10.0, -3.0, 1.0, 6.0):
+            for lag in (0.0, 0.1):
+                x = y = th = 0.0
+                t, vt, wt = 0.0, v, w
+                while vt > 0.0:
+                    x += vt * math.cos(th) * h
+                    y += vt * math.sin(th) * h
+                    th += wt * h
+                    t += h
+                    if t > lag:
+                        vt = max(0.0, vt - 20.0 * h)
+                        wt = math.copysign(max(0.0, abs(wt) - 40.0 * h), w)
+                bearing = math.atan2(y, x)
+                turn = turn_while_stopping(base, w, v, lag)
+                assert abs(turn) < math.pi
+                assert min(0.0, turn) - 1e-3 <= bearing <= max(0.0, turn) + 1e-3
+                past_half += abs(bearing) > 0.5 * abs(turn) + 1e-3
+    assert past_half > 0

@@ -50,8 +50,8 @@ A barrier below zero (in the margin) may not fall further but need not rise at o
 place to face along the line to the robot that holds it (from there a speed takes it away).
 Theorem 1's range barrier, with limits, takes the reference's travel away while the
 follower turns to face along the line to it (``align_time``), and its opening on every
-heading the base turns through until its stop point's chord (``stop_chord_turn``): a base
-that cannot stop turning at once swings on outward while it brakes. Under a camera a gap shrinks
+heading the base turns through while it stops (``turn_while_stopping``): a base that cannot
+stop turning at once swings on outward while it brakes. Under a camera a gap shrinks
 by the other's travel in a frame's age, the range's by both robots', and the robot goes no
 faster toward another, on any heading it may have had in that age, than its share of the
 gap covers in it. Without limits, lag or camera all of this is the barrier above, bit for
@@ -295,21 +295,20 @@ def turn_mod(x):
 
 
 @jitable
-def stop_chord_turn(base, w, v, lag):
-    """How far the chord to the stop point of a base braking hardest from (v, ``w``) turns
-    from its heading: half the turn it makes until it is at rest (its turn goes on for its
-    lag ``lag`` [s], then brakes at alpha_max; it moves for lag + |v| / accel_max)."""
+def turn_while_stopping(base, w, v, lag):
+    """How far the heading of a base braking hardest from (v, ``w``) turns while it still
+    moves: its turn goes on for its lag ``lag`` [s], then brakes at alpha_max (stops at once
+    without it), while it moves for lag + |v| / accel_max. The chord to its stop point
+    lies among the headings from its own to this much further (under pi): half of it on an
+    arc of one curvature, up to all of it where the turn stops before the robot does."""
     accel, alpha = base.limits[2], base.limits[3]
     t_move = lag + (abs(v) / accel if accel > 0.0 else 0.0)
     turn = w * min(t_move, lag)
     rest = t_move - lag
-    if rest > 0.0:
-        if alpha > 0.0:
-            t_b = min(rest, abs(w) / alpha)
-            turn += w * t_b - math.copysign(0.5 * alpha * t_b * t_b, w)
-        else:
-            turn += w * rest
-    return 0.5 * turn
+    if rest > 0.0 and alpha > 0.0:
+        t_b = min(rest, abs(w) / alpha)
+        turn += w * t_b - math.copysign(0.5 * alpha * t_b * t_b, w)
+    return turn
 
 
 @jitable
@@ -399,13 +398,13 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             w_e = w_hi
         w = (w_e - c_w) / k_w
     # the headings of this step, the same against every robot heard (_sweep): its own
-    # step; braking, to the reference's range, those its base turns through until its stop
-    # point's chord too (``stop_turn``: its opening swings on while it brakes,
-    # stop_chord_turn); and under a camera every heading it may have had since its pose was taken
+    # step; braking, to the reference's range, those its base turns through while it stops
+    # too (``stop_turn``: its opening swings on while it brakes, turn_while_stopping); and
+    # under a camera every heading it may have had since its pose was taken
     # (turning at its rate, and the heading's noise)
     w_e = k_w * w + c_w
     turn = _sweep(th, w_e, dt)
-    stop_turn = _sweep(th, w_e, dt, stop_chord_turn(base, w_e, v_now, lag)) if braking \
+    stop_turn = _sweep(th, w_e, dt, turn_while_stopping(base, w_e, v_now, lag)) if braking \
         else turn
     seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
     if age > 0.0:
