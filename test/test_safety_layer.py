@@ -346,3 +346,11 @@ def test_the_chord_to_a_braking_bases_stop_point_lies_within_the_turn_while_it_s
                 assert min(0.0, turn) - 1e-3 <= bearing <= max(0.0, turn) + 1e-3
                 past_half += abs(bearing) > 0.5 * abs(turn) + 1e-3
     assert past_half > 0
+
+
+@pytest.mark.xfail(strict=True, reason='open: the range barrier has no term for a straight '
+                   'stop path bending away from the reference (docs/real_bases.md, session 14)')
+def test_a_fast_follower_driving_straight_across_the_line_stays_within_R_bar():
+    """On the (a) base, 22 m off across the line at 16 m/s with no turn, it reaches 25.16 m
+    (R_bar 25): the straight stop path's radial growth, L^2 / (2 rho), is not in the barrier."""
+    assert range_runaway(LIMITED, 0.0, v0=16.0, w0=0.0) < 25.0
