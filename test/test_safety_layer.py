@@ -28,7 +28,7 @@ def filtered(v, w, n, own, ref, held_t, held, now, timeout, D, R_bar, margin, ga
     """speed_barrier of follower n (a unicycle base without limits unless ``base``), from
     positions."""
     assert ref == 0
-    return speed_barrier((v, w), (n, own, v_now), Heard(held_t, held_rows(held), timeout, now),
+    return speed_barrier((v, w), (n, own, v_now, w), Heard(held_t, held_rows(held), timeout, now),
                          InFlight(sent, first), D, (margin, gamma, R_bar), dt, base)
 
 
@@ -109,7 +109,7 @@ def test_with_a_camera_pose_that_old_the_speed_is_what_the_gap_covers_in_that_ti
     omega -20 does in 0.1 s) its half of the gap allows 0.375 m / 0.1 s = 3.75 m/s."""
     held = [[0.0, 40.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 0.0],
             [5.5, 0.0, math.pi / 2, 0.0]]
-    rest = ((1, (0.0, 0.0, math.pi / 2), 0.0), Heard([0.0] * 3, held_rows(held), 1.0, 0.0),
+    rest = ((1, (0.0, 0.0, math.pi / 2), 0.0, 0.0), Heard([0.0] * 3, held_rows(held), 1.0, 0.0),
             InFlight([], 0), D, (MARGIN, GAMMA, R_BAR), DT, UNICYCLE)
     assert speed_barrier((10.0, 0.0), *rest)[:3] == (10.0, 0.0, -1)
     assert speed_barrier((10.0, -20.0), *rest)[0] == 10.0
@@ -204,7 +204,7 @@ def test_a_follower_behind_another_in_a_train_is_not_held_off_its_slot(world):
     lag = speed_lag(base, DT)
     held = [[4.0, 30.0, math.pi / 2, 5.0], [4.0, 0.0, math.pi / 2, 5.0],
             [4.0, -8.5, math.pi / 2, 5.0]]
-    v, _, _, stood = speed_barrier((5.5, 0.0), (2, (4.0, -8.5, math.pi / 2), 5.0),
+    v, _, _, stood = speed_barrier((5.5, 0.0), (2, (4.0, -8.5, math.pi / 2), 5.0, 0.0),
                                    Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
                                    (MARGIN, GAMMA, R_BAR), DT, base, 0.0, lag)
     assert not stood and v > 5.0 + (0.005 if world == 'accel limits' else 0.0)
@@ -226,7 +226,7 @@ def test_braking_hardest_always_keeps_a_followers_half_of_the_stop_point_barrier
         other = [dist * math.cos(ang), dist * math.sin(ang), rng.uniform(-math.pi, math.pi),
                  rng.uniform(-12.0, 12.0)]
         held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, th, v_now], other]
-        _, _, by, stood = speed_barrier((0.0, 0.0), (1, (0.0, 0.0, th), v_now),
+        _, _, by, stood = speed_barrier((0.0, 0.0), (1, (0.0, 0.0, th), v_now, 0.0),
                                         Heard([0.0] * 3, held_rows(held), 1.0, 0.0),
                                         InFlight([], 0), D, (MARGIN, GAMMA, 1000.0), DT, LIMITED)
         assert not (stood and by == 2)
@@ -245,7 +245,7 @@ def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
     body, not a stop point, is what the barrier keeps) the turn is left alone."""
     held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 12.0],
             [-4.0, 9.0, math.pi / 2, 0.0]]
-    rest = ((1, (0.0, 0.0, math.pi / 2), 12.0), Heard([0.0] * 3, held_rows(held), 1.0, 0.0),
+    rest = ((1, (0.0, 0.0, math.pi / 2), 12.0, 0.0), Heard([0.0] * 3, held_rows(held), 1.0, 0.0),
             InFlight([], 0), D, (MARGIN, GAMMA, 1000.0), DT)
     assert speed_barrier((12.0, 4.0), *rest, LIMITED)[1] < 4.0
     assert speed_barrier((12.0, -4.0), *rest, LIMITED)[1] == -4.0
@@ -259,8 +259,8 @@ def test_under_a_camera_a_robot_in_the_margin_may_still_drive_away():
     held = [[0.0, 200.0, math.pi / 2, 0.0], [0.0, 0.0, 0.0, 0.0], [-4.575, 0.0, 0.0, 0.0]]
     rest = (Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
             (MARGIN, GAMMA, 1000.0), DT, UNICYCLE, 0.083)
-    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, 0.0), 0.0), *rest)[0] == 3.0
-    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, math.pi), 0.0), *rest)[0] <= 0.0
+    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, 0.0), 0.0, 0.0), *rest)[0] == 3.0
+    assert speed_barrier((3.0, 0.0), (1, (0.0, 0.0, math.pi), 0.0, 0.0), *rest)[0] <= 0.0
 
 
 def test_a_follower_facing_across_the_line_to_a_reference_driving_away_opens_slower():
@@ -268,11 +268,11 @@ def test_a_follower_facing_across_the_line_to_a_reference_driving_away_opens_slo
     facing along the line it may back off faster than facing across it (it must turn before
     it can follow the reference)."""
     held = [[0.0, 20.0, math.pi / 2, 5.0], [0.0, 0.0, 0.0, 0.0]]
-    along = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0),
+    along = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0, 0.0),
                           Heard([0.0] * 2, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
                           (MARGIN, GAMMA, 25.0), DT, LIMITED)[0]
     held[1][2] = math.pi / 2 - 1.2
-    across = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2 - 1.2), 0.0),
+    across = speed_barrier((-10.0, 0.0), (1, (0.0, 0.0, math.pi / 2 - 1.2), 0.0, 0.0),
                            Heard([0.0] * 2, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
                            (MARGIN, GAMMA, 25.0), DT, LIMITED)[0]
     assert -10.0 < along < 0.0 and along < across <= 0.0
@@ -288,7 +288,8 @@ def range_runaway(base, lag, v0=13.0, w0=-3.0, seconds=3.0, turn_back=math.inf):
     for k in range(int(seconds / DT)):
         held = [[0.0, 0.0, 0.0, 0.0], [pose[0], pose[1], pose[2], u[0]]]
         w_nom = w0 if k * DT < turn_back else -w0
-        v, w, _, _ = speed_barrier((v0, w_nom), (1, pose, u[0]), Heard([0.0] * 2, held_rows(held),
+        v, w, _, _ = speed_barrier((v0, w_nom), (1, pose, u[0], u[1]),
+                                   Heard([0.0] * 2, held_rows(held),
                                    1.0, 0.0), InFlight([], 0), D, (MARGIN, GAMMA, 25.0), DT,
                                    base, 0.0, lag)
         pose, trig, u, _ = model_step(base, pose, trig, (v, w), u, DT)

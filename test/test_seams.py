@@ -157,7 +157,7 @@ for model in ('unicycle', 'slow_wheels'):
     # the speed barrier: a follower heading at a standing robot 6 m ahead
     held = [[0.0, 40.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 0.0],
             [0.0, 6.0, 0.0, 0.0]]
-    v = speed_barrier((30.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0),
+    v = speed_barrier((30.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 0.0, 0.0),
                       Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), sc.D,
                       (sc.safety_margin, sc.safety_rate, 0.0), sc.dt, base_of(sc))[0]
     out[model] = dict(speed=speed, rolled=rolled, barrier_v=v)

@@ -186,7 +186,7 @@ def cbf_filter(nominal, me, heard, gains, box, resp):
     none, or the box alone),
     ``answer`` QP_NOMINAL, QP_FILTERED or QP_INFEASIBLE (then the command is a stop)."""
     v, w = nominal
-    n, own, own_v = me
+    n, own, own_v = me[0], me[1], me[2]     # (its last omega: not read)
     ref, held = REF, heard.held
     c, s = math.cos(own[2]), math.sin(own[2])
     l_p = gains[4]

@@ -8,8 +8,9 @@ and a jitable ``filter_command(nominal, me, heard, flight, D, box, dt, base, com
 own)`` returning (v, omega, by, stopped): ``by`` the robot that made it change the command
 (-1: unchanged), ``stopped`` when no admissible command exists and it answered a stop. It
 joins by one line, ``FILTERS`` below. What it is given: ``me`` = (the follower's index,
-its pose, its last v), ``heard`` (hold.Heard: every robot it holds), ``flight``
-(disturbance.InFlight: its commands not yet acting), the body radius D, ``box`` (the
+its pose, its last command's v and omega: its base's motion as far as it knows), ``heard``
+(hold.Heard: every robot it holds), ``flight`` (disturbance.InFlight: its commands not yet
+acting), the body radius D, ``box`` (the
 commands saturation and the limits leave unchanged: limits.command_box), the period dt,
 the ``base`` (robot_model.Base: every prediction uses its model) and ``common`` (margin,
 rate, R_bar: the barrier filters' shared numbers).
@@ -84,5 +85,5 @@ def filter_stage(filt, base, nominal, me, u_prev, heard, flight, D, bounds, dt):
     limits leave unchanged from the last command ``u_prev`` (limits.command_box); ``me`` =
     (the follower's index, its pose): (v, omega, by, stopped)."""
     v, w = model_fit(base, nominal)
-    return safety_filter(filt, (v, w), (me[0], me[1], u_prev[0]), heard, flight, D,
+    return safety_filter(filt, (v, w), (me[0], me[1], u_prev[0], u_prev[1]), heard, flight, D,
                          command_box(u_prev, dt, bounds, base.limits), dt, base)

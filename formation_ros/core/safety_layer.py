@@ -351,24 +351,24 @@ def _bearings(sweep, nx, ny):
 def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=0.0):
     """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
     v met every barrier so that it stands) for the ``nominal`` (v, omega) of follower
-    ``me`` = (its index, its pose, its last v), from the robots it holds (``heard``:
-    ``held[m]`` = x, y, theta, v, cos and sin of theta heard at ``held_t[m]``); ``common`` =
-    (margin, gamma, R_bar), R_bar > 0 adds the range barrier. Commands act len(sent) steps
-    of ``dt`` late (``flight``: the commands this follower sent that have not acted yet). The
-    barriers are taken where the command will act: the follower's pose after those commands
-    (the base's model steps them), the others moved on at their heard velocity; on the
-    velocity the base's model gives for the command (model_response); and for every heading
-    it turns through during its own step (a barrier linear in e . n holds over an interval of
-    it when it holds at its two ends). ``age``: how old a camera's pose can
-    be; each gap is then taken that much of the other's travel smaller, and the robot's
-    speed kept to what its share of the gap covers in that time (its own pose is as old).
+    ``me`` = (its index, its pose, its last command v, omega), from the robots it holds
+    (``heard``: ``held[m]`` = x, y, theta, v, cos and sin of theta heard at ``held_t[m]``);
+    ``common`` = (margin, gamma, R_bar), R_bar > 0 adds the range barrier. Commands act
+    len(sent) steps of ``dt`` late (``flight``: the commands this follower sent that have not
+    acted yet). The barriers are taken where the command will act: the follower's pose after
+    those commands (the base's model steps them), the others moved on at their heard velocity;
+    on the velocity the base's model gives for the command (model_response); and for every
+    heading it turns through during its own step (a barrier linear in e . n holds over an
+    interval of it when it holds at its two ends). ``age``: how old a camera's pose can be;
+    each gap is then taken that much of the other's travel smaller, and the robot's speed kept
+    to what its share of the gap covers in that time (its own pose is as old).
     ``lag``: the base's speed lag [s] (robot_model.speed_lag)."""
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
     nd = len(flight[0])
     pose, trig = (own[0], own[1], own[2]), (math.cos(own[2]), math.sin(own[2]))
-    pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], w), flight, dt)
+    pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], me[3]), flight, dt)
     x, y, th = pose
     k_v, c_v, k_w, c_w = model_response(base, u_prev, dt)
     accel = base.limits[2]
