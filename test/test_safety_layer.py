@@ -315,7 +315,7 @@ def test_a_fast_follower_turning_outward_stays_within_R_bar_though_its_turn_goes
     headings it turns through while it stops (turn_while_stopping), and its stop point may
     not be steered outward faster than the range's slack allows (range_steer_bound). With
     neither it reached 25.25 / 25.47 m on (b), 25.43 / 25.78 m on (a) (R_bar 25); with both
-    22.21 / 24.46 m and 23.69 / 24.78 m."""
+    (and the filter given the base's last turn rate) 23.97 / 24.56 m and 23.69 / 24.78 m."""
     base = lagging_diff_drive() if world.startswith('diff') else LIMITED
     assert range_runaway(base, speed_lag(base, DT), turn_back=turn_back) < 25.0
 
