@@ -319,9 +319,10 @@ def _sweep(theta, w, lag, rest=0.0):
     BEARING_SLACK (-inf when that passes pi). The same for every robot heard: taken once a
     step, not once a robot (their sines were most of the filter's time)."""
     end = theta + w * lag
-    if rest != 0.0:
+    arc = abs(w * lag)
+    if rest != 0.0:             # (only then: a sweep without rest stays bit for bit)
         end += rest
-    arc = abs(end - theta) if rest != 0.0 else abs(w * lag)
+        arc = abs(end - theta)
     half = 0.5 * arc + BEARING_SLACK
     return ((math.cos(theta), math.sin(theta)), (math.cos(end), math.sin(end)),
             min(theta, end), arc, math.cos(half) if half < math.pi else -math.inf)
@@ -442,9 +443,8 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # their bearings over the step and closing speeds are not read
             a_lo, a_hi = _bearings(turn, nx, ny)
             toward = vm * (ctm * nx + stm * ny)     # m's speed along n
-        r_lo, r_hi = a_lo, a_hi                     # the bearings of the range's opening
-        if braking and m == REF:
-            r_lo, r_hi = _bearings(stop_turn, nx, ny)
+        # the bearings of the range's opening (its own sweep only where a base brakes)
+        r_lo, r_hi = _bearings(stop_turn, nx, ny) if braking and m == REF else (a_lo, a_hi)
         h_out = 0.0
         if m == REF:
             h_out = R_bar - margin - rho        # the range barrier's gap

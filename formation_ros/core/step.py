@@ -178,12 +178,12 @@ def _look(prm, st, seed, k):
 
 
 @jitable(inline=True)
-def _relay(held_t, held, st, applied, n, m, t, R_bar):
-    """Robot m's state as ``st`` (a sample's state) reads it reaches follower n while the two
-    are within R_bar."""
+def _relay(st, applied, n, m, t, R_bar):
+    """Robot m's state as ``st`` (a sample's state) reads it reaches follower n's hold while
+    the two are within R_bar."""
     obs = st.obs
     if robot_distance(obs[n], obs[m]) <= R_bar:
-        hold_put(held_t, held, m, t, _pose(obs, m), applied[m][0],
+        hold_put(st.held_t[n], st.held[n], m, t, _pose(obs, m), applied[m][0],
                  (st.obs_trig[m][0], st.obs_trig[m][1]))
 
 
@@ -221,11 +221,11 @@ def _relay_to(prm, st, twist, n, ll, a, b, t):
     if prm.hears_all:               # a safety filter hears every robot within R_bar
         for m in range(len(st.pose)):
             if m != n:
-                _relay(st.held_t[n], st.held[n], st, twist, n, m, t, R_bar)
+                _relay(st, twist, n, m, t, R_bar)
     else:
         for m in heard_by(REF, ll, a, b):
             if m >= 0:
-                _relay(st.held_t[n], st.held[n], st, twist, n, m, t, R_bar)
+                _relay(st, twist, n, m, t, R_bar)
 
 
 @jitable(inline=True)
