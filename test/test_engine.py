@@ -164,9 +164,41 @@ def test_old_compiled_engines_are_pruned_but_the_last_used(monkeypatch, tmp_path
 def test_more_events_than_rows_runs_again_with_room_for_all():
     sc = scenario_from_parameters(dict(read_parameter_file(config_path('paper_outside')),
                                        dt=0.005, duration=6.0))
-    starts = [[list(rb.pose) for rb in sc.robots]] * 2
+    start = [list(rb.pose) for rb in sc.robots]
+    apart = [list(p) for p in start]
+    apart[2] = [apart[2][0], apart[2][1] - 20.0, apart[2][2]]    # follower 2 far: no switch
+    starts = [start, apart, start]
     roomy = engine.simulate(sc, starts)
-    tight = engine.simulate(sc, starts, event_rows=1)
-    assert len(roomy[0]['event_dicts']) > 1
-    assert [r['event_dicts'] for r in tight] == [r['event_dicts'] for r in roomy]
-    assert [r['metrics'] for r in tight] == [r['metrics'] for r in roomy]
+    counts = [len(r['event_dicts']) for r in roomy]
+    assert counts[0] > 2 and counts[1] < counts[0] - 1
+    # the samples with more events than rows run again, the other is kept
+    for rows in (1, counts[0] - 1):
+        tight = engine.simulate(sc, starts, event_rows=rows)
+        assert [r['event_dicts'] for r in tight] == [r['event_dicts'] for r in roomy]
+        assert [r['metrics'] for r in tight] == [r['metrics'] for r in roomy]
+
+
+def test_a_command_that_leaves_its_limits_for_moments_is_one_limited_episode():
+    from formation_ros.core.follower import OK, EPISODE_GAP, ControllerMonitor, FollowerCommand
+    mon = ControllerMonitor('follower1', ['leader', 'follower1'])
+    dt = 0.001
+    kinds = []
+    for k in range(400):
+        t = k * dt
+        # at the limits every other step until 0.1 s, then from 0.15 s past the gap, again
+        on = (k < 100 and k % 2 == 0) or k >= 100 + int(1.5 * EPISODE_GAP / dt)
+        kinds += [(e.kind, round(e.t, 6)) for e in mon.update(
+            t, FollowerCommand(1.0, 0.0, 'vr', OK, limited=on))]
+    assert kinds == [('limited', 0.0), ('limited', round((100 + int(1.5 * EPISODE_GAP / dt))
+                                                         * dt, 6))]
+
+
+def test_odometry_noise_at_the_limits_gives_episodes_not_one_event_a_step():
+    # before EPISODE_GAP: ~13,000 'limited' events a run of six followers on (b) with noise
+    sc = scenario_from_parameters(dict(
+        read_parameter_file(config_path('six_followers')), dt=0.002, duration=6.0,
+        strategy='lookahead', accel_max=20.0, alpha_max=40.0, odom_noise=[0.02, 0.0087]))
+    res = engine.simulate(sc, [[list(rb.pose) for rb in sc.robots]])[0]
+    limited = [e for e in res['event_dicts'] if e['kind'] == 'limited']
+    assert res['metrics']['limited_steps'] > 500
+    assert 0 < len(limited) < 60

@@ -176,7 +176,7 @@ def new_state(R, starts, event_rows, traj_rows, delay_steps, in_flight=1):
         obs_trig=np.zeros((S, R, 2)),
         cmd=np.zeros((S, R, 2)), queue=np.zeros((S, R, delay_steps, 2)),
         **new_switch_state(R, (S,))._asdict(), ctl=ctl,
-        active=np.zeros((S, R, MONITOR_FLAGS), i8), held_t=np.full((S, R, R), -math.inf),
+        active=np.full((S, R, MONITOR_FLAGS), -math.inf), held_t=np.full((S, R, R), -math.inf),
         held=np.zeros((S, R, R, HELD_FLOATS)), min_pair=min_pair, max_range=np.zeros((S, R, 2)),
         counts=np.zeros((S, len(COUNTS)), i8), final=final,
         ev_i=np.full((S, event_rows, EV_INTS), -1, i8), ev_f=np.zeros((S, event_rows, EV_FLOATS)),
@@ -247,7 +247,7 @@ def check_size(sc, samples, traj_rows):
             'expected a run that fits (a shorter duration, or a coarser record)')
 
 
-def simulate(sc: 'Scenario', starts, record_every: int | None = None, event_rows: int = 64,
+def simulate(sc: 'Scenario', starts, record_every: int | None = None, event_rows: int = 512,
              progress: bool | None = None, jit: bool | None = None,
              seeds: list[int] | None = None) -> list[dict]:
     """Run scenario ``sc`` from each start (S, R, 3); returns one dict per sample with
@@ -273,11 +273,16 @@ def simulate(sc: 'Scenario', starts, record_every: int | None = None, event_rows
     if progress is None:
         progress = work > PROGRESS_WORK
     reached = advance(run, prm, seeds, state, progress)
-    most = int(state.ev_n[:, 0].max())
-    if most > event_rows and reached > sc.steps:   # more events than rows (rare): again
-        state = new_state(R, starts, most, traj_rows, sc.delay_steps,
-                          frames_in_flight(prm.camera))
-        advance(run, prm, seeds, state, False)
+    # where a sample had more events than rows, it alone runs again with room for all (a
+    # sample's run depends on nothing else: the others keep theirs)
+    where = [(state, s) for s in range(len(starts))]
+    over = np.flatnonzero(state.ev_n[:, 0] > event_rows)
+    if len(over) and reached > sc.steps:
+        again = new_state(R, starts[over], int(state.ev_n[over, 0].max()), traj_rows,
+                          sc.delay_steps, frames_in_flight(prm.camera))
+        advance(run, prm, seeds[over], again, False)
+        for i, s in enumerate(over):
+            where[s] = (again, i)
     cut = None
     if reached <= sc.steps:     # stopped by Ctrl-C: what was computed, up to its last step
         cut = step_time(reached - 1, sc.period)
@@ -285,7 +290,7 @@ def simulate(sc: 'Scenario', starts, record_every: int | None = None, event_rows
             final_formation_errors(state.pose[s], 0, prm.formation.clearance, state.final[s])
     tolerances = formation_tolerances(sc)
     out = []
-    for s in range(len(starts)):
+    for state, s in where:
         events = decode_events(names, state.ev_i[s], state.ev_f[s], int(state.ev_n[s, 0]))
         dicts = [e.as_dict() for e in events]
         metrics = summarize(names, sc.D, sc.R_bar, dicts, state.min_pair[s],

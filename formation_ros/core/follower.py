@@ -32,9 +32,15 @@ ST_OK, ST_NO_REFERENCE, ST_NO_LEADERS, ST_NO_SUPERVISION = range(4)
 # a follower's controller state: phase start (nan: none), z0 (2), alpha (2), last command (2)
 C_PHASE, C_Z0, C_Z1, C_A0, C_A1, C_V, C_W = range(7)
 CTL_FLOATS = 7
-# the monitor's flags of the episodes under way (monitor_update)
+# the monitor's state (monitor_update): input_lost under way (> 0), and for each other kind
+# the last time its condition held (-inf: never)
 A_INPUT_LOST, A_LIMITED, A_SATURATED, A_SINGULAR, A_FILTERED, A_STOPPED = range(6)
 MONITOR_FLAGS = 6
+# a condition that ends and holds again within this time [s] goes on as one episode: a
+# command at its limits under odometry noise or a camera's frames leaves and meets them
+# every few steps (3,000 'limited' episodes a run of six followers under condition (d) of
+# docs/real_bases.md, above the depth of an events topic; docs/performance.md)
+EPISODE_GAP = 0.1
 
 
 class FollowerLaw(typing.NamedTuple):
@@ -164,39 +170,45 @@ def follower_command(ctl, n, inp, clearance, law, filt, heard, flight, base, dt)
 
 
 @jitable(inline=True)
+def _episode(active, a, on, t):
+    """True when an episode of kind ``a`` begins at t: its condition holds (``on``) and did
+    not within EPISODE_GAP before; the condition's time kept."""
+    if not on:
+        return False
+    recent = t - active[a] <= EPISODE_GAP
+    active[a] = t
+    return not recent
+
+
+@jitable(inline=True)
 def monitor_update(active, t, robot, res, events):
     """Episodes of a follower's command (``res``: CommandResult), once each: 'filtered'
     (the safety filter acted; its robot the one that made it act), 'filter_stop' (the filter
     found no admissible command and stopped the robot), 'input_lost' (no reference or
     leaders: stopped), 'limited', 'saturated', 'singular' as they begin (in that order),
-    'resumed' when the input is back. ``active``: the flags A_* of the episodes under way."""
+    'resumed' when the input is back. An episode other than input_lost goes on through a
+    gap of up to EPISODE_GAP. ``active``: the monitor's state (A_*)."""
     lost = res.status != ST_OK
     acted = res.filtered >= 0
     # (written out, not a loop over a tuple: this runs for every follower at every step)
-    if not (active[A_INPUT_LOST] or active[A_LIMITED] or active[A_SATURATED] or
-            active[A_SINGULAR] or active[A_FILTERED] or active[A_STOPPED]) and not (
+    if active[A_INPUT_LOST] <= 0.0 and not (
             lost or res.limited or res.saturated or res.singular or acted or res.stopped):
         return
-    if acted and not active[A_FILTERED]:
+    if _episode(active, A_FILTERED, acted, t):
         emit(events, K_FILTERED, t, robot, res.filtered)
-    if res.stopped and not active[A_STOPPED]:
+    if _episode(active, A_STOPPED, res.stopped, t):
         emit(events, K_FILTER_STOP, t, robot, res.filtered)
-    if lost and not active[A_INPUT_LOST]:
+    if lost and active[A_INPUT_LOST] <= 0.0:
         emit(events, K_INPUT_LOST, t, robot, res.status)
-    if res.limited and not active[A_LIMITED]:
+    if _episode(active, A_LIMITED, res.limited, t):
         emit(events, K_LIMITED, t, robot, -1)
-    if res.saturated and not active[A_SATURATED]:
+    if _episode(active, A_SATURATED, res.saturated, t):
         emit(events, K_SATURATED, t, robot, -1)
-    if res.singular and not active[A_SINGULAR]:
+    if _episode(active, A_SINGULAR, res.singular, t):
         emit(events, K_SINGULAR, t, robot, -1)
-    if active[A_INPUT_LOST] and not lost:
+    if active[A_INPUT_LOST] > 0.0 and not lost:
         emit(events, K_RESUMED, t, robot, -1)
-    active[A_INPUT_LOST] = 1 if lost else 0
-    active[A_LIMITED] = 1 if res.limited else 0
-    active[A_SATURATED] = 1 if res.saturated else 0
-    active[A_SINGULAR] = 1 if res.singular else 0
-    active[A_FILTERED] = 1 if acted else 0
-    active[A_STOPPED] = 1 if res.stopped else 0
+    active[A_INPUT_LOST] = 1.0 if lost else 0.0
 
 
 class FollowerController:
@@ -262,7 +274,7 @@ class ControllerMonitor:
         self.robot = robot
         self.names = names or [robot]
         self.index = self.names.index(robot)
-        self.active = [0] * MONITOR_FLAGS
+        self.active = [-math.inf] * MONITOR_FLAGS
         self.buffers = new_buffers(5)
 
     def update(self, t, cmd):
