@@ -260,7 +260,7 @@ def cmd_study(args):
         os.path.basename(path))[0])
     read_study(path)        # the whole study checked before a folder or a batch is made
     os.makedirs(out, exist_ok=True)
-    summaries = run_study(path, out, args.jobs, args.scheduler, args.only)
+    summaries = run_study(path, out, args.jobs, args.scheduler, args.only, args.resume)
     print(f'{len(summaries)} batches in {time.perf_counter() - t0:.0f} s; the table in '
           f'{out}/study.md, the figures and every batch in {out}')
     return 0
@@ -436,6 +436,9 @@ def build_parser():
     sd.add_argument('--out', help='output folder (default runs/study-<name>)')
     sd.add_argument('--only', action='append', metavar='STRATEGY',
                     help="run only this strategy's batches, reuse the others' from --out")
+    sd.add_argument('--resume', action='store_true',
+                    help='reuse every batch --out holds whole with the same seed, starts and '
+                         'parameters (a study cut short; not after a change to the code)')
     sd.set_defaults(func=cmd_study)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')
     ms.add_argument('followers', type=int)

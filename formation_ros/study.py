@@ -136,10 +136,12 @@ def batch_overrides(st, strategy, extra):
                 **(extra or {}))
 
 
-def run_study(path, out, jobs=None, scheduler=None, only=None):
+def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
     """Every batch of the study file ``path``; returns the list of summaries. ``only``: run
     the batches of these strategies and take the others' from their folders in ``out``
-    (after a change that leaves those strategies as they were)."""
+    (after a change that leaves those strategies as they were). ``resume``: take a batch
+    from its folder where one of the same seed, starts and parameters finished there (a
+    study cut short goes on where it stopped)."""
     st = read_study(path)
     results = []
     for scenario in st['scenarios']:
@@ -151,6 +153,11 @@ def run_study(path, out, jobs=None, scheduler=None, only=None):
                     results.append(load_batch(folder))
                     continue
                 over = list(batch_overrides(st, strategy, extra).items())
+                if resume and finished_batch(folder, st['seed'], samples, over):
+                    results.append(load_batch(folder))
+                    print(f'[{condition}, {strategy}] {scenario}: reused from {folder}',
+                          flush=True)
+                    continue
                 t0 = time.perf_counter()
                 rows, summary = run_batch(resolve_config(scenario),
                                           samples, st['seed'], overrides=over, jobs=jobs,
@@ -173,6 +180,18 @@ def run_study(path, out, jobs=None, scheduler=None, only=None):
                           {'study': st, 'summaries': [r['summary'] for r in results]},
                           indent=1)
     return [r['summary'] for r in results]
+
+
+def finished_batch(folder, seed, samples, overrides):
+    """Does ``folder`` hold a whole batch of this seed, these starts and these overrides?"""
+    try:
+        with open(os.path.join(folder, 'summary.json'), encoding='utf-8') as f:
+            s = json.load(f)['summary']
+    except (OSError, ValueError, KeyError):
+        return False
+    return (not s.get('partial') and s.get('seed') == seed
+            and s.get('requested_samples') == samples == s.get('samples')
+            and s.get('overrides') == json.loads(json.dumps(dict(overrides))))
 
 
 def load_batch(folder):

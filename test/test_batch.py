@@ -121,6 +121,37 @@ def test_a_study_meets_every_strategy_with_the_same_starts(tmp_path):
         read_study(str(path))
 
 
+def test_a_study_cut_short_resumes_with_the_batches_it_finished(tmp_path, monkeypatch):
+    """formation study --resume: a batch whose folder holds it whole (same seed, starts and
+    parameters) is read back, not run; a partial one, or one of other starts, runs again."""
+    from formation_ros import study
+    path = tmp_path / 'study.yaml'
+    path.write_text('study:\n  seed: 12\n  dt: 0.01\n  duration: 1.0\n'
+                    '  strategies: [paper, lookahead]\n'
+                    '  conditions: {exact: {}}\n  scenarios: {paper_inside: 2}\n')
+    out = tmp_path / 'out'
+    first = study.run_study(str(path), str(out), jobs=1)
+    whole = out / 'paper_inside-exact-paper' / 'summary.json'
+    cut = out / 'paper_inside-exact-lookahead' / 'summary.json'
+    doc = json.loads(cut.read_text())
+    doc['summary']['partial'] = True
+    cut.write_text(json.dumps(doc))
+    ran = []
+    real = study.run_batch
+    monkeypatch.setattr(study, 'run_batch', lambda *a, **k: ran.append(
+        dict(k['overrides'])['strategy']) or real(*a, **k))
+    again = study.run_study(str(path), str(out), jobs=1, resume=True)
+    timing = ('wall_seconds', 'us_per_step')
+    assert ran == ['lookahead'] and [{k: v for k, v in s.items() if k not in timing}
+                                     for s in again] == [
+        {k: v for k, v in s.items() if k not in timing} for s in first]
+    path.write_text(path.read_text().replace('paper_inside: 2', 'paper_inside: 3'))
+    ran.clear()
+    study.run_study(str(path), str(out), jobs=1, resume=True)
+    assert ran == ['paper', 'lookahead']
+    assert json.loads(whole.read_text())['summary']['samples'] == 3
+
+
 def test_a_sample_of_a_batch_runs_alone_as_the_batch_ran_it(local, tmp_path, capsys):
     """`formation run <batch folder> --sample I` runs sample I's start with its noise: the
     same closest approach, settling and final errors as the batch's row I; a folder
