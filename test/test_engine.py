@@ -54,6 +54,28 @@ def close(a, b, path=''):
     return None if a == b else f'{path}: {a!r} against {b!r}'
 
 
+MERGED_KINDS = ('limited', 'saturated', 'singular', 'filtered', 'filter_stop')
+
+
+def same_events_but_merged(got, want, path, whole=True):
+    """``got`` is ``want`` with some episodes merged into the one before them: the oracle's
+    runner began an episode again after a gap of one step, where the engine now keeps it
+    through gaps of up to EPISODE_GAP (core/follower.py). So an oracle event may be missing
+    only if it is of a kind that merges and its robot had one of that kind before; every
+    other event agrees, in order. ``whole``: every event of ``got`` is accounted for."""
+    j, seen = 0, set()
+    for k, w in enumerate(want):
+        key = (w['kind'], w.get('robot'))
+        if j < len(got) and close(got[j], w) is None:
+            j += 1
+        elif w['kind'] not in MERGED_KINDS or key not in seen:
+            return f'{path}[{k}]: {w!r} not in the engine\'s (next: {got[j:j + 1]!r})'
+        seen.add(key)
+    if whole and j < len(got):
+        return f'{path}: the engine has {len(got) - j} more, first {got[j]!r}'
+    return None
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize('case', oracle_cases(), ids=lambda c: c['name'])
 def test_engine_equals_the_scalar_runner_per_sample(case):
@@ -85,10 +107,11 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
         if i in fell_back:
             kinds = [e['kind'] for e in want['events']]
             before = want['events'][:kinds.index('singular')] if 'singular' in kinds else []
-            diff = close(events[:len(before)], before, 'events before the fallback')
+            diff = same_events_but_merged(events, before, 'events before the fallback',
+                                          whole=False)
         else:
             metrics = {k: v for k, v in res['metrics'].items() if k in want['metrics']}
-            diff = close(events, want['events'], 'events') or close(
+            diff = same_events_but_merged(events, want['events'], 'events') or close(
                 metrics, want['metrics'], 'metrics')
         if diff:
             bad.append(f'sample {i}: {diff}')
