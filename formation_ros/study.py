@@ -8,6 +8,7 @@ writes ``study.json``, ``study.md`` (the table of docs/safety.md) and a figure p
 (the closest approach and the time to converge of each strategy, side by side).
 """
 
+import hashlib
 import json
 import math
 import os
@@ -153,8 +154,10 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
                     results.append(load_batch(folder))
                     continue
                 over = list(batch_overrides(st, strategy, extra).items())
-                if resume and finished_batch(folder, st['seed'], samples, over):
-                    results.append(load_batch(folder))
+                file_hash = sha256_of(resolve_config(scenario))
+                done = resume and finished_batch(folder, st['seed'], samples, over, file_hash)
+                if done:
+                    results.append(done)
                     print(f'[{condition}, {strategy}] {scenario}: reused from {folder}',
                           flush=True)
                     continue
@@ -164,7 +167,8 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
                                           scheduler=scheduler)
                 wall = time.perf_counter() - t0
                 steps = samples * round(st['duration'] / st['dt'])
-                summary.update(condition=condition, mean_filtered_s=summary[
+                summary.update(condition=condition, config_sha256=file_hash,
+                               mean_filtered_s=summary[
                     'mean_filtered_steps'] * summary['dt'], wall_seconds=wall,
                     # wall time of a step of one run, on every worker thread together
                     us_per_step=1e6 * wall * summary['workers'] / steps)
@@ -182,16 +186,26 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
     return [r['summary'] for r in results]
 
 
-def finished_batch(folder, seed, samples, overrides):
-    """Does ``folder`` hold a whole batch of this seed, these starts and these overrides?"""
+def sha256_of(path):
+    """The SHA-256 of a file's bytes (a scenario file, so a batch knows what it ran)."""
+    with open(path, 'rb') as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def finished_batch(folder, seed, samples, overrides, file_hash):
+    """The batch in ``folder`` (load_batch) if it is whole and of this seed, these starts,
+    these overrides and this scenario file (its hash: the poses and spreads the starts are
+    drawn from); else None."""
     try:
-        with open(os.path.join(folder, 'summary.json'), encoding='utf-8') as f:
-            s = json.load(f)['summary']
-    except (OSError, ValueError, KeyError):
-        return False
-    return (not s.get('partial') and s.get('seed') == seed
+        done = load_batch(folder)
+    except ScenarioError:
+        return None
+    s = done['summary']
+    same = (not s.get('partial') and s.get('seed') == seed
             and s.get('requested_samples') == samples == s.get('samples')
+            and s.get('config_sha256') == file_hash
             and s.get('overrides') == json.loads(json.dumps(dict(overrides))))
+    return done if same else None
 
 
 def load_batch(folder):

@@ -122,8 +122,9 @@ def test_a_study_meets_every_strategy_with_the_same_starts(tmp_path):
 
 
 def test_a_study_cut_short_resumes_with_the_batches_it_finished(tmp_path, monkeypatch):
-    """formation study --resume: a batch whose folder holds it whole (same seed, starts and
-    parameters) is read back, not run; a partial one, or one of other starts, runs again."""
+    """formation study --resume: a batch whose folder holds it whole (same seed, starts,
+    parameters and scenario file) is read back, not run; a partial or damaged one, or one of
+    another seed, count or condition, runs again."""
     from formation_ros import study
     path = tmp_path / 'study.yaml'
     path.write_text('study:\n  seed: 12\n  dt: 0.01\n  duration: 1.0\n'
@@ -145,11 +146,17 @@ def test_a_study_cut_short_resumes_with_the_batches_it_finished(tmp_path, monkey
     assert ran == ['lookahead'] and [{k: v for k, v in s.items() if k not in timing}
                                      for s in again] == [
         {k: v for k, v in s.items() if k not in timing} for s in first]
-    path.write_text(path.read_text().replace('paper_inside: 2', 'paper_inside: 3'))
+    for change in (('paper_inside: 2', 'paper_inside: 3'), ('seed: 12', 'seed: 13'),
+                   ('{exact: {}}', '{exact: {command_delay: 0.02}}')):
+        path.write_text(path.read_text().replace(*change))
+        ran.clear()
+        study.run_study(str(path), str(out), jobs=1, resume=True)
+        assert ran == ['paper', 'lookahead'], change
+    assert json.loads(whole.read_text())['summary']['samples'] == 3
+    (out / 'paper_inside-exact-paper' / 'samples.json').unlink()      # damaged: run again
     ran.clear()
     study.run_study(str(path), str(out), jobs=1, resume=True)
-    assert ran == ['paper', 'lookahead']
-    assert json.loads(whole.read_text())['summary']['samples'] == 3
+    assert ran == ['paper']
 
 
 def test_a_sample_of_a_batch_runs_alone_as_the_batch_ran_it(local, tmp_path, capsys):

@@ -57,12 +57,14 @@ def close(a, b, path=''):
 MERGED_KINDS = ('limited', 'saturated', 'singular', 'filtered', 'filter_stop')
 
 
-def same_events_but_merged(got, want, path, whole=True):
+def same_events_but_merged(got, want, path):
     """``got`` is ``want`` with some episodes merged into the one before them: the oracle's
     runner began an episode again after a gap of one step, where the engine now keeps it
     through gaps of up to EPISODE_GAP (core/follower.py). So an oracle event may be missing
     only if it is of a kind that merges and its robot had one of that kind before; every
-    other event agrees, in order. ``whole``: every event of ``got`` is accounted for."""
+    other event agrees, in order, and the engine has no other. (The oracle does not say when
+    an episode ended: the gap's length is tested below, a command that leaves its limits for
+    moments.)"""
     j, seen = 0, set()
     for k, w in enumerate(want):
         key = (w['kind'], w.get('robot'))
@@ -71,7 +73,7 @@ def same_events_but_merged(got, want, path, whole=True):
         elif w['kind'] not in MERGED_KINDS or key not in seen:
             return f'{path}[{k}]: {w!r} not in the engine\'s (next: {got[j:j + 1]!r})'
         seen.add(key)
-    if whole and j < len(got):
+    if j < len(got):
         return f'{path}: the engine has {len(got) - j} more, first {got[j]!r}'
     return None
 
@@ -106,9 +108,11 @@ def test_engine_equals_the_scalar_runner_per_sample(case):
         assert all(e['T_r'] in (None, sc.T_r) for e in res['event_dicts'])
         if i in fell_back:
             kinds = [e['kind'] for e in want['events']]
-            before = want['events'][:kinds.index('singular')] if 'singular' in kinds else []
-            diff = same_events_but_merged(events, before, 'events before the fallback',
-                                          whole=False)
+            until = want['events'][kinds.index('singular')]['t'] if 'singular' in kinds \
+                else -math.inf
+            diff = same_events_but_merged([e for e in events if e['t'] < until],
+                                          [e for e in want['events'] if e['t'] < until],
+                                          'events before the fallback')
         else:
             metrics = {k: v for k, v in res['metrics'].items() if k in want['metrics']}
             diff = same_events_but_merged(events, want['events'], 'events') or close(
