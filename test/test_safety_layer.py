@@ -349,9 +349,44 @@ def test_the_chord_to_a_braking_bases_stop_point_lies_within_the_turn_while_it_s
     assert past_half > 0
 
 
-@pytest.mark.xfail(strict=True, reason='open: the range barrier has no term for a straight '
-                   'stop path bending away from the reference (docs/real_bases.md, session 14)')
-def test_a_fast_follower_driving_straight_across_the_line_stays_within_R_bar():
-    """On the (a) base, 22 m off across the line at 16 m/s with no turn, it reaches 25.16 m
-    (R_bar 25): the straight stop path's radial growth, L^2 / (2 rho), is not in the barrier."""
-    assert range_runaway(LIMITED, 0.0, v0=16.0, w0=0.0) < 25.0
+@pytest.mark.parametrize('v0', [16.0, 20.0])
+def test_a_fast_follower_driving_straight_across_the_line_stays_within_R_bar(v0):
+    """Six followers (a), seed 2030, samples 211 and 371 in small: on the (a) base, 22 m off
+    across the line with no turn, it reached 25.16 m at 16 m/s and 26.26 m at 20 m/s (R_bar
+    25): a straight stop path bends away from the reference by L^2 / (2 rho), which the
+    radial barrier does not see. Theorem 1's stop point kept within the range's room
+    (range_stop_interval): 24.75 m at both."""
+    assert range_runaway(LIMITED, 0.0, v0=v0, w0=0.0) < 25.0
+
+
+def reference_driving_into(nominal_w, age, seconds=1.5):
+    """The closest the reference (5 m/s north, never yielding) comes to a follower standing
+    5.1 m ahead of it and to its side, whose nominal keeps it there turning at
+    ``nominal_w``, under a camera whose frames are up to ``age`` old (exact poses here:
+    the age is in the barrier only)."""
+    ref, me, u = (0.0, 0.0, math.pi / 2), (-1.41, 4.89, 0.5), (0.0, 0.0)
+    worst = math.inf
+    for _ in range(int(seconds / DT)):
+        held = [[ref[0], ref[1], ref[2], 5.0], [me[0], me[1], me[2], u[0]]]
+        v, w, _, _ = speed_barrier((0.0, nominal_w), (1, me, u[0], u[1]),
+                                   Heard([0.0] * 2, held_rows(held), 1.0, 0.0),
+                                   InFlight([], 0), D, (MARGIN, GAMMA, 25.0), DT, UNICYCLE,
+                                   age, 0.0)
+        u = (v, w)
+        me = rk4_step(me, u, DT)
+        ref = (ref[0], ref[1] + 5.0 * DT, ref[2])
+        worst = min(worst, math.dist(ref[:2], me[:2]))
+    return worst
+
+
+@pytest.mark.parametrize('nominal_w', [0.0, 3.0, 8.0, -8.0, -20.0, 50.0, 200.0])
+def test_a_follower_the_reference_drives_into_gets_away_under_a_camera(nominal_w):
+    """Paper_outside (c), seed 2030, sample 598 in small: a follower in the reference's way,
+    its pose up to a frame's age old, is capped toward the reference on every heading it may
+    have had since; those headings were taken from its new command's turn rate (the l-l
+    law's, bursting near its singular line), so they crossed the perpendicular to the
+    reference, no speed was let through, and it stood turning until the reference drove
+    into it (2.00 m apart at 7.29 s). Now: the headings of the rate it was sent; held to a
+    speed, it turns no faster than keeps them on their side; standing, it turns to face along
+    the line. Before: 4.46 / 3.96 m at 8 / -8 rad/s, 1.41 m at -20 and 50."""
+    assert reference_driving_into(nominal_w, 1 / 30 + 0.05) > 2 * D

@@ -269,6 +269,24 @@ def range_steer_bound(me, ref, ahead, brake, V_brake, common, dt):
 
 
 @jitable
+def range_stop_interval(d, e, v_now, brake, R_room, gamma, dt):
+    """The stop travels (lo, hi) along heading ``e`` over the next step that keep Theorem
+    1's stop point, braking to rest on a straight path, within what the range's barrier may
+    lose in a step: G = R_room - |d + l e|, G(next) >= decay G (``d``: the robot's position
+    from the reference's; ``brake`` as stop_point_gap's; ``R_room`` = R_bar - margin). The
+    radial barrier misses a stop path that runs across the line to the reference: it bends
+    away from it by l^2 / (2 rho) (a follower 22 m off at 16 m/s reached 25.16 m of 25).
+    Braking hardest leaves the stop point where it is, so 0 is always kept inside."""
+    A, lag = brake
+    l_now = stop_travel(v_now, A, lag, 0.0)
+    G_now = R_room - norm2(d[0] + l_now * e[0], d[1] + l_now * e[1])
+    reach = R_room - decay(G_now, gamma, dt) * G_now
+    de = d[0] * e[0] + d[1] * e[1]
+    r = math.sqrt(max(de * de - (d[0] * d[0] + d[1] * d[1]) + reach * reach, 0.0))
+    return min(-de - r, 0.0), max(-de + r, 0.0)
+
+
+@jitable
 def align_time(base, e_n):
     """How long a base whose heading has e . n = ``e_n`` takes to face along the line n
     (forwards or back): a turn at alpha_max from rest and back to rest, 2 sqrt(err /
@@ -401,15 +419,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     # the headings of this step, the same against every robot heard (_sweep): its own
     # step; braking, to the reference's range, those its base turns through while it stops
     # too (``stop_turn``: its opening swings on while it brakes, turn_while_stopping); and
-    # under a camera every heading it may have had since its pose was taken
-    # (turning at its rate, and the heading's noise)
+    # under a camera every heading it may have had since its pose was taken (turning at
+    # the rate it was sent, and the heading's noise; not the new command's, which acts
+    # from now on: in ``turn``)
     w_e = k_w * w + c_w
     turn = _sweep(th, w_e, dt)
     stop_turn = _sweep(th, w_e, dt, turn_while_stopping(base, w_e, v_now, lag)) if braking \
         else turn
     seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
     if age > 0.0:
-        span = abs(w_e) * age + HEADING_SLACK
+        span = abs(u_prev[1]) * age + HEADING_SLACK
         seen = _sweep(th - span, 2.0 * span, 1.0)
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
@@ -492,6 +511,19 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                     lo, lo_by = s_lo, m
                 if s_hi < hi:
                     hi, hi_by = s_hi, m
+            if R_bar > 0.0:
+                # Theorem 1's stop point on a straight stop path, at both ends of the step's
+                # headings (the reference where the command acts, not moved on: its travel
+                # away is the range barrier's and the reference's yield)
+                for e in (turn[0], turn[1]):
+                    g_lo, g_hi = range_stop_interval((dx, dy), e, v_now, brake,
+                                                     R_bar - margin, gamma, dt)
+                    s_lo = (stop_speed(g_lo, brake[0], lag, dt) - c_v) / k_v
+                    s_hi = (stop_speed(g_hi, brake[0], lag, dt) - c_v) / k_v
+                    if s_lo > lo:
+                        lo, lo_by = s_lo, m
+                    if s_hi < hi:
+                        hi, hi_by = s_hi, m
         elif braking:
             # two followers keep their stop points apart (each braking to rest along its
             # heading): stop_point_bound at both ends of this one's heading sweep
@@ -517,16 +549,41 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
                                           hi_by)
     if lo <= v <= hi:
         return v, w, -1, False
+    # a robot held at a stand turns to face along the line to the robot that holds it: a
+    # braking base beside it would stand there for good; under a camera, a robot turning on
+    # at its nominal's rate keeps its headings' sweep over a frame's age across the
+    # perpendicular to it, capped toward it both ways, while it may come at the robot
+    escape = braking or age > 0.0
     if lo > hi:                     # no v meets them all: stand (it approaches no one)
-        if braking and lo_by >= 0:
+        if escape and lo_by >= 0:
             return 0.0, _escape_turn(heard.held[lo_by], x, y, th), lo_by, True
         return 0.0, w, lo_by, True
     v_f, by = (lo, lo_by) if v < lo else (hi, hi_by)
-    if braking and abs(v_f) < STAND_SPEED:
+    if escape and abs(v_f) < STAND_SPEED:
         # held at a stand all the same (beside the robot, facing across the line to it):
         # turn as a robot that no speed serves
         return v_f, _escape_turn(heard.held[by], x, y, th), by, False
+    if age > 0.0 and by >= 0:
+        # held to v_f by robot ``by``: turning no faster than keeps the headings it may
+        # have over a frame's age on its side of the perpendicular to that robot, so the
+        # speed that barrier asks stays one that a heading of that sweep can make
+        w_e = _camera_turn(heard.held[by], x, y, th, k_w * w + c_w, age)
+        w = (w_e - c_w) / k_w if k_w != 0.0 else w
     return v_f, w, by, False
+
+
+@jitable
+def _camera_turn(held, x, y, th, w_e, age):
+    """The turn rate ``w_e`` of the base, within what keeps its heading's sweep over a
+    frame's ``age`` (and HEADING_SLACK) half way off the perpendicular to the robot
+    ``held`` (all the way, the next step's sweep would touch it)."""
+    dx, dy = x - held[0], y - held[1]
+    rho = norm2(dx, dy)
+    if rho == 0.0:
+        return w_e
+    e_n = abs(math.cos(th) * dx + math.sin(th) * dy) / rho
+    cap = max(0.5 * math.asin(min(e_n, 1.0)) - HEADING_SLACK, 0.0) / age
+    return min(max(w_e, -cap), cap)
 
 
 @jitable
