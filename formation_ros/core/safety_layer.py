@@ -563,10 +563,12 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         # held at a stand all the same (beside the robot, facing across the line to it):
         # turn as a robot that no speed serves
         return v_f, _escape_turn(heard.held[by], x, y, th), by, False
-    if age > 0.0 and by >= 0:
-        # held to v_f by robot ``by``: turning no faster than keeps the headings it may
-        # have over a frame's age on its side of the perpendicular to that robot, so the
-        # speed that barrier asks stays one that a heading of that sweep can make
+    if age > 0.0 and by == REF:
+        # held to v_f by the reference (which does not yield for it: it takes all of the
+        # gap): turning no faster than keeps the headings it may have over a frame's age on
+        # their side of the perpendicular to it, so the speed asked stays one that every
+        # heading of that sweep makes. (Of two followers each takes half, and the bound
+        # made more pairs cycle: docs/real_bases.md, session 16)
         w_e = _camera_turn(heard.held[by], x, y, th, k_w * w + c_w, age)
         w = (w_e - c_w) / k_w if k_w != 0.0 else w
     return v_f, w, by, False
