@@ -420,15 +420,18 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     # step; braking, to the reference's range, those its base turns through while it stops
     # too (``stop_turn``: its opening swings on while it brakes, turn_while_stopping); and
     # under a camera every heading it may have had since its pose was taken (turning at
-    # the rate it was sent, and the heading's noise; not the new command's, which acts
-    # from now on: in ``turn``)
+    # its rate, and the heading's noise). Where no base brakes that rate is the one it was
+    # sent, not the new command's (which acts from now on, in ``turn``): the reference,
+    # which yields only for a base that brakes, would drive into a robot that the new rate
+    # holds at a stand (docs/real_bases.md, session 16); a braking base keeps the new
+    # command's, which held crowds under (d) together better
     w_e = k_w * w + c_w
     turn = _sweep(th, w_e, dt)
     stop_turn = _sweep(th, w_e, dt, turn_while_stopping(base, w_e, v_now, lag)) if braking \
         else turn
     seen = ((1.0, 0.0), (1.0, 0.0), 0.0, 0.0, -math.inf)
     if age > 0.0:
-        span = abs(u_prev[1]) * age + HEADING_SLACK
+        span = abs(w_e if braking else u_prev[1]) * age + HEADING_SLACK
         seen = _sweep(th - span, 2.0 * span, 1.0)
     lo, hi = -math.inf, math.inf
     lo_by, hi_by = -1, -1
@@ -563,10 +566,10 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         # held at a stand all the same (beside the robot, facing across the line to it):
         # turn as a robot that no speed serves
         return v_f, _escape_turn(heard.held[by], x, y, th), by, False
-    if age > 0.0 and by == REF:
-        # held to v_f by the reference (which does not yield for it: it takes all of the
-        # gap): turning no faster than keeps the headings it may have over a frame's age on
-        # their side of the perpendicular to it, so the speed asked stays one that every
+    if age > 0.0 and by == REF and not braking:
+        # held to v_f by the reference (which does not yield for it here: it takes all of
+        # the gap): turning no faster than keeps the headings it may have over a frame's age
+        # on their side of the perpendicular to it, so the speed asked stays one that every
         # heading of that sweep makes. (Of two followers each takes half, and the bound
         # made more pairs cycle: docs/real_bases.md, session 16)
         w_e = _camera_turn(heard.held[by], x, y, th, k_w * w + c_w, age)
