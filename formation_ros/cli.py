@@ -437,8 +437,8 @@ def build_parser():
     sd.add_argument('--only', action='append', metavar='STRATEGY',
                     help="run only this strategy's batches, reuse the others' from --out")
     sd.add_argument('--resume', action='store_true',
-                    help='reuse every batch --out holds whole with the same seed, starts and '
-                         'parameters (a study cut short; not after a change to the code)')
+                    help='reuse every batch --out holds whole with the same seed, starts, '
+                         'parameters and core code (a study cut short)')
     sd.set_defaults(func=cmd_study)
     ms = sub.add_parser('make-scenario', help='N followers in ranks, started scattered')
     ms.add_argument('followers', type=int)

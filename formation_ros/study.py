@@ -16,6 +16,7 @@ import time
 
 from . import atomic
 from .batch import batch_settings, format_batch_summary, quantile, run_batch, write_batch
+from .core.engine import core_digest
 from .core.scenario import (ScenarioError, read_parameter_file, read_yaml_file,
                             scenario_from_parameters)
 from .paths import resolve_config
@@ -155,7 +156,8 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
                     continue
                 over = list(batch_overrides(st, strategy, extra).items())
                 file_hash = sha256_of(resolve_config(scenario))
-                done = resume and finished_batch(folder, st['seed'], samples, over, file_hash)
+                done = resume and finished_batch(folder, st['seed'], samples, over, file_hash,
+                                                 core_digest())
                 if done:
                     results.append(done)
                     print(f'[{condition}, {strategy}] {scenario}: reused from {folder}',
@@ -168,6 +170,7 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
                 wall = time.perf_counter() - t0
                 steps = samples * round(st['duration'] / st['dt'])
                 summary.update(condition=condition, config_sha256=file_hash,
+                               core_digest=core_digest(),
                                mean_filtered_s=summary[
                     'mean_filtered_steps'] * summary['dt'], wall_seconds=wall,
                     # wall time of a step of one run, on every worker thread together
@@ -192,10 +195,11 @@ def sha256_of(path):
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def finished_batch(folder, seed, samples, overrides, file_hash):
+def finished_batch(folder, seed, samples, overrides, file_hash, code):
     """The batch in ``folder`` (load_batch) if it is whole and of this seed, these starts,
-    these overrides and this scenario file (its hash: the poses and spreads the starts are
-    drawn from); else None."""
+    these overrides, this scenario file (its hash: the poses and spreads the starts are
+    drawn from) and this core (``code``: engine.core_digest, the code every run is of);
+    else None."""
     try:
         done = load_batch(folder)
     except ScenarioError:
@@ -203,7 +207,7 @@ def finished_batch(folder, seed, samples, overrides, file_hash):
     s = done['summary']
     same = (not s.get('partial') and s.get('seed') == seed
             and s.get('requested_samples') == samples == s.get('samples')
-            and s.get('config_sha256') == file_hash
+            and s.get('config_sha256') == file_hash and s.get('core_digest') == code
             and s.get('overrides') == json.loads(json.dumps(dict(overrides))))
     return done if same else None
 

@@ -123,8 +123,8 @@ def test_a_study_meets_every_strategy_with_the_same_starts(tmp_path):
 
 def test_a_study_cut_short_resumes_with_the_batches_it_finished(tmp_path, monkeypatch):
     """formation study --resume: a batch whose folder holds it whole (same seed, starts,
-    parameters and scenario file) is read back, not run; a partial or damaged one, or one of
-    another seed, count or condition, runs again."""
+    parameters, scenario file and core code) is read back, not run; a partial or damaged
+    one, or one of another seed, count, condition or code, runs again."""
     from formation_ros import study
     path = tmp_path / 'study.yaml'
     path.write_text('study:\n  seed: 12\n  dt: 0.01\n  duration: 1.0\n'
@@ -157,6 +157,10 @@ def test_a_study_cut_short_resumes_with_the_batches_it_finished(tmp_path, monkey
     ran.clear()
     study.run_study(str(path), str(out), jobs=1, resume=True)
     assert ran == ['paper']
+    monkeypatch.setattr(study, 'core_digest', lambda: 'another core')   # the code changed
+    ran.clear()
+    study.run_study(str(path), str(out), jobs=1, resume=True)
+    assert ran == ['paper', 'lookahead']
 
 
 def test_a_sample_of_a_batch_runs_alone_as_the_batch_ran_it(local, tmp_path, capsys):
