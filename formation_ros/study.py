@@ -155,26 +155,25 @@ def run_study(path, out, jobs=None, scheduler=None, only=None, resume=False):
                     results.append(load_batch(folder))
                     continue
                 over = list(batch_overrides(st, strategy, extra).items())
-                file_hash = sha256_of(resolve_config(scenario))
+                config = resolve_config(scenario)
+                file_hash, code = sha256_of(config), core_digest()
                 done = resume and finished_batch(folder, st['seed'], samples, over, file_hash,
-                                                 core_digest())
+                                                 code)
                 if done:
                     results.append(done)
                     print(f'[{condition}, {strategy}] {scenario}: reused from {folder}',
                           flush=True)
                     continue
                 t0 = time.perf_counter()
-                rows, summary = run_batch(resolve_config(scenario),
-                                          samples, st['seed'], overrides=over, jobs=jobs,
-                                          scheduler=scheduler)
+                rows, summary = run_batch(config, samples, st['seed'], overrides=over,
+                                          jobs=jobs, scheduler=scheduler)
                 wall = time.perf_counter() - t0
                 steps = samples * round(st['duration'] / st['dt'])
-                summary.update(condition=condition, config_sha256=file_hash,
-                               core_digest=core_digest(),
-                               mean_filtered_s=summary[
-                    'mean_filtered_steps'] * summary['dt'], wall_seconds=wall,
-                    # wall time of a step of one run, on every worker thread together
-                    us_per_step=1e6 * wall * summary['workers'] / steps)
+                summary.update(condition=condition, config_sha256=file_hash, core_digest=code,
+                               mean_filtered_s=summary['mean_filtered_steps'] * summary['dt'],
+                               wall_seconds=wall,
+                               # wall time of a step of one run, on every worker together
+                               us_per_step=1e6 * wall * summary['workers'] / steps)
                 write_batch(rows, summary, folder)
                 print(f'[{condition}, {strategy}] ' + format_batch_summary(summary), flush=True)
                 results.append(study_result(summary, folder, rows))
