@@ -122,7 +122,12 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
     path = config_path('six_followers')
     over = [('duration', 3.0)]
     sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=300)
-    offline = run_scenario(load_scenario(path, over))
+    sc = load_scenario(path, over)
+    offline = run_scenario(sc)
+    # every step's compute is timed (the supervisor's 100 Hz budget, docs/performance.md)
+    timed = sup.step_clock.summary()
+    assert timed['steps timed'] == round(sc.duration / sc.dt) + 1
+    assert 0 < timed['compute per step, median [ms]'] <= timed['compute per step, max [ms]']
     switch = [e for e in offline['events']
               if e['kind'] in ('switch_to_ll', 'return_to_vr', 'unresolved')]
     assert [(e.kind, e.robot, e.t) for e in sup.events] == \
@@ -130,6 +135,31 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
     for name, pose in sim.pose.items():
         assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
                                          abs=1e-9)
+
+
+@pytest.mark.slow
+def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runner():
+    """The issue "as fast as the fastest": 24 followers with the default strategy through the
+    node graph in lockstep, its whole 12 s (dt 2 ms), every design the runner's (28 phases,
+    nine at the start) and every pose the runner's to 1e-9."""
+    path = config_path('twenty_four_followers')
+    over = [('dt', 0.002)]
+    sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=900)
+    assert sim.finished and sim.missing == 0 and sim.rejected == 0
+    sc = load_scenario(path, over)
+    offline = run_scenario(sc)
+    kinds = ('switch_to_ll', 'return_to_vr', 'unresolved', 'range_guard', 'stalled')
+    switch = [e for e in offline['events'] if e['kind'] in kinds]
+    assert sum(e['kind'] == 'switch_to_ll' for e in switch) >= 20
+    got = [e.as_dict() for e in sup.events]
+    assert [(e['kind'], e['robot'], e['t']) for e in got] == \
+        [(e['kind'], e['robot'], pytest.approx(e['t'], abs=1e-9)) for e in switch]
+    for g, w in zip(got, switch):
+        assert g['target'] == pytest.approx(w['target'], abs=1e-9)
+    for name, pose in sim.pose.items():
+        assert pose[:2] == pytest.approx(offline['trajectory']['robots'][name][-1][:2],
+                                         abs=1e-9)
+    assert sup.step_clock.summary()['steps timed'] == round(sc.duration / sc.dt) + 1
 
 
 @pytest.mark.slow

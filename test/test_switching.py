@@ -96,3 +96,23 @@ def test_under_guarded_a_collision_alone_does_not_make_a_robot_yield():
     assert logic.update(0.5, p) == [] and logic.modes['follower4'] is None
     kinds = [(e.kind, e.robot) for t in (1.0, 2.0) for e in logic.update(t, p)]
     assert kinds == [('stalled', 'follower4'), (SWITCH_TO_LL, 'follower4')]
+
+
+def test_under_held_a_colliding_robot_the_safety_layer_holds_yields_after_the_hold_time():
+    """strategy held: follower4 collides (eq. 5) with follower3, 8 m from its slot. Standing
+    (speed 0 where VR asks its cap) it yields once it has stood HOLD_TIME, not at the first
+    step (a robot at rest at the start is not held yet) and without waiting for the progress
+    check; moving at the speed VR asks it is not held, and stays in VR as under guarded."""
+    from formation_ros.core.switching import HOLD_TIME
+    p = poses(follower4=(2.0, -14.0, UP))
+    standing = {n: (0.0, 0.0) for n in p}
+    moving = dict(standing, reference=(5.0, 0.0), follower4=(30.0, 0.0))
+    for twists, expect in ((standing, [(SWITCH_TO_LL, 'follower4')]), (moving, [])):
+        logic = SwitchingLogic(load_scenario(config_path('four_followers'),
+                                             [('strategy', 'held')]))
+        assert logic.update(0.0, p, twists) == []
+        assert logic.update(0.5 * HOLD_TIME, p, twists) == []
+        got = [(e.kind, e.robot) for e in logic.update(HOLD_TIME, p, twists)]
+        assert got == expect
+        if expect:
+            assert logic.modes['follower4'] is not None

@@ -8,6 +8,9 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   paper's Fig. 1); without it only a robot that stalls yields (``guards``): every robot
   tracks its VR through the safety filter, which keeps it clear, and l-l control is what
   gets a held robot past the one holding it.
+- ``on_hold``: (with ``guards``, without ``on_collision``) a robot in VR that collides
+  (eq. 5) with a higher-priority robot yields at once when the safety layer holds it
+  (switching._held: its speed far below what VR asks), not only after the progress check.
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
@@ -31,6 +34,7 @@ class Capabilities(typing.NamedTuple):
     designs: bool
     guards: bool
     on_collision: bool
+    on_hold: bool
 
 
 class Strategy(typing.NamedTuple):
@@ -42,10 +46,12 @@ class Strategy(typing.NamedTuple):
     safety_filter: str
     yields: bool = False
     on_collision: bool = True
+    on_hold: bool = False
 
     @property
     def capabilities(self):
-        return Capabilities(self.switches, self.designs, self.guards, self.on_collision)
+        return Capabilities(self.switches, self.designs, self.guards, self.on_collision,
+                            self.on_hold)
 
 
 STRATEGIES = {
@@ -55,6 +61,8 @@ STRATEGIES = {
     'cbf': Strategy(switches=False, designs=False, guards=False, safety_filter='cbf'),
     'guarded': Strategy(switches=True, designs=True, guards=True,
                         safety_filter='speed_barrier', yields=True, on_collision=False),
+    'held': Strategy(switches=True, designs=True, guards=True, safety_filter='speed_barrier',
+                     yields=True, on_collision=False, on_hold=True),
 }
 
 PARAMETERS = {
@@ -64,7 +72,8 @@ PARAMETERS = {
                       "switching: VR tracking through barrier certificates, "
                       "docs/comparison.md) or 'guarded' (VR tracking through lookahead's "
                       "safety layer; only a robot that stalls yields, by a designed l-l "
-                      "phase)", 'lookahead', choices=tuple(STRATEGIES)),
+                      "phase) or 'held' (as guarded, and a colliding robot the safety "
+                      "layer holds yields at once)", 'lookahead', choices=tuple(STRATEGIES)),
 }
 
 

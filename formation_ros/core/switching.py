@@ -28,13 +28,13 @@ from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, 
 from .jit import jitable, norm2
 from .ll_control import ll_distances
 from .collision import REF
-from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_IN_AREA, S_LD0, S_LD1,
-                       S_YIELD_FOR,
-                       S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
+from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_FREE_T, S_IN_AREA, S_LD0,
+                       S_LD1, S_YIELD_FOR, S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY,
+                       SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import strategy_of
-from .virtual_robot import formation_error
+from .virtual_robot import formation_error, vr_tracking_control
 from .yielding import (AUTO, DESIGNS, FIXED, LOOKAHEAD, LOOKAHEAD_FALLBACK,
                        assign_target, colliding_with_higher, colliding_with_new,
                        formation_target, leaders_for, target_geometry)
@@ -47,6 +47,9 @@ PHASE_END_TOLERANCE = 1e-9
 # the progress check (_stalled): every STALL_TIME [s], a robot in VR whose |z_e| is above
 # STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
 STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
+# held (_held): a robot whose speed heard has been below HOLD_SHARE of the speed VR asks
+# (at least HOLD_SPEED [m/s]) for HOLD_TIME [s] while its |z_e| is above STALL_ERROR
+HOLD_SHARE, HOLD_SPEED, HOLD_TIME = 0.5, 1.0, 0.25
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,6 +131,24 @@ def _stalled(t, n, poses, clearance, ref, phase_f):
     phase_f[n][S_CHECK_T] = t
     phase_f[n][S_CHECK_E] = err
     return last > 0.0 and err > STALL_ERROR and err > STALL_RATIO * last
+
+
+@jitable(inline=True)
+def _held(t, n, poses, twists, clearance, look, phase_f):
+    """Has the safety layer held robot n back for HOLD_TIME: its |z_e| above STALL_ERROR,
+    and the speed it has below HOLD_SHARE of the one eq. (9) asks (capped by the base's, at
+    least HOLD_SPEED, with the reference's speed as heard) since ``phase_f[n][S_FREE_T]``?
+    (A time, not one step: a robot that starts at rest, or accelerates within its limits,
+    is slower than VR asks for a moment without being held.)"""
+    ex, ey = formation_error(poses[n], poses[REF], clearance[n][0], clearance[n][1])
+    v_vr, _ = vr_tracking_control(poses[n], poses[REF], twists[REF][0], clearance[n][0],
+                                  clearance[n][1], look.gain)
+    asked = min(abs(v_vr), look.v_cap)
+    if (norm2(ex, ey) <= STALL_ERROR or asked < HOLD_SPEED or
+            abs(twists[n][0]) >= HOLD_SHARE * asked):
+        phase_f[n][S_FREE_T] = t
+        return False
+    return t - phase_f[n][S_FREE_T] >= HOLD_TIME - PHASE_END_TOLERANCE
 
 
 @jitable(inline=True)
@@ -243,13 +264,16 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
             mode[n] = VR
             phase_f[n][S_CHECK_T] = t           # the progress check starts afresh
             phase_f[n][S_CHECK_E] = 0.0
+            phase_f[n][S_FREE_T] = t            # and the hold's clock
     if caps.guards:
         _progress_check(t, poses, formation, mode, phase_f, phase_i, 2.0 * (D + d) + D, events)
     for j in range(R):
         lo = by_prio[j]
         # the stalled robot it yields for (itself, or one it holds back): _progress_check
         stall = phase_i[lo][S_YIELD_FOR] if caps.guards else -1
-        if stall < 0 and not (caps.on_collision and
+        held = (caps.on_hold and j > 0 and mode[lo] == VR and
+                _held(t, lo, poses, twists, clearance, look, phase_f))
+        if stall < 0 and not ((caps.on_collision or held) and
                               colliding_with_higher(j, poses, by_prio, D, d)):
             unresolved[lo] = 0
             continue

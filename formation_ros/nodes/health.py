@@ -4,6 +4,8 @@ rqt_robot_monitor and Foxglove's diagnostics panel read it): one DiagnosticStatu
 it as key-values. The counters are the node's own (its rejects, its stale inputs, the sim's
 waits and re-published steps); a report says what changed over its last period."""
 
+import array
+
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ..wire import qos
@@ -13,6 +15,7 @@ from ..wire.topics import DIAGNOSTICS_TOPIC
 from .common import wall_clock
 
 PERIOD = 1.0                # wall seconds between reports
+LOOP_PERIOD = 0.01          # a 100 Hz control loop's period [s]: what a step's compute is held to
 REJECTS_ERROR = 10          # rejected messages in a period from which the node is in ERROR
 
 
@@ -47,3 +50,30 @@ class Health:
     def report(self):
         self.pub.publish(diagnostic_array(self.node.get_clock().now().nanoseconds,
                                           [self.status()]))
+
+
+class StepClock:
+    """The compute time of each of a node's steps (perf_counter, wall): ``summary()`` gives
+    their median, 99th percentile and max in ms and how many took longer than a 100 Hz
+    loop's period (LOOP_PERIOD), the figures the issue "as fast as the fastest" holds the
+    supervisor to."""
+
+    def __init__(self):
+        self.seconds = array.array('d')
+
+    def add(self, seconds):
+        self.seconds.append(seconds)
+
+    def summary(self):
+        n = len(self.seconds)
+        if n == 0:
+            return {}
+        s = sorted(self.seconds)
+        return {'steps timed': n, 'compute per step, median [ms]': round(1e3 * s[n // 2], 3),
+                'compute per step, 99% [ms]': round(1e3 * s[min(n - 1, (99 * n) // 100)], 3),
+                'compute per step, max [ms]': round(1e3 * s[-1], 3),
+                f'steps over {1e3 * LOOP_PERIOD:g} ms': sum(x > LOOP_PERIOD for x in s)}
+
+    def line(self):
+        """The summary as one line for a log."""
+        return ', '.join(f'{k} {v}' for k, v in self.summary().items())

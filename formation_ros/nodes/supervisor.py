@@ -39,7 +39,7 @@ from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_T
 from . import node_params
 from .common import NODE_OPTIONS, run_node, wall_clock
 from .faults import DelayLine, InjectedLoss, injected_delay
-from .health import OK, Health
+from .health import OK, Health, StepClock
 from .markers import distances_message, safety_markers
 from .params import declare_own, declare_scenario
 
@@ -119,6 +119,7 @@ class SupervisorNode(Node):
         self.good = {}              # the last good odometry message of each robot
         self.rejects = RejectCounter(self)
         self.dropped_relays = 0
+        self.step_clock = StepClock()   # each step's compute (docs/performance.md)
         self.health = Health(self, lambda: (OK, f'supervising {len(self.names)} robots', {}),
                              lambda: {'rejected': self.rejects.total,
                                       'relays dropped': self.dropped_relays})
@@ -243,6 +244,7 @@ class SupervisorNode(Node):
         supervisions are then held until the sim has published each follower's odometry
         (release_supervision), so a follower finds its own odometry of the tick when its
         supervision comes."""
+        started = time.perf_counter()
         sc = self.sc
         t = ns_to_time(ns)
         heard = {n: heard_from(d) for n, d in msgs.items()}
@@ -295,6 +297,12 @@ class SupervisorNode(Node):
                 self.after_release = views
             else:
                 views()
+        self.step_clock.add(time.perf_counter() - started)
+
+    def on_shutdown(self):
+        """The steps' compute, one line in the log (against a 100 Hz loop)."""
+        if self.step_clock.seconds:
+            self.get_logger().info(f'supervisor: {self.step_clock.line()}')
 
     def reference_yield(self, ns, t, heard):
         """The step's yield decision (core/reference_yield.py) on what the supervisor
