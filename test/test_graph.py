@@ -10,6 +10,7 @@ import pytest
 import rclpy
 
 from formation_ros.core.scenario import load_scenario
+from formation_ros.core.switching import compile_switching
 from formation_ros.graph import Graph, run_in_process
 from formation_ros.runner import run_scenario
 
@@ -144,9 +145,13 @@ def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runn
     nine at the start) and every pose the runner's to 1e-9."""
     path = config_path('twenty_four_followers')
     over = [('dt', 0.002)]
+    sc = load_scenario(path, over)
+    # the supervisor's logic compiled, as setup.sh has it for the graph's processes (numba
+    # keeps this checkout's cache apart from the installed copy's; nine designs at the start
+    # as Python take longer than the lockstep's time-out)
+    assert compile_switching(sc)
     sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=900)
     assert sim.finished and sim.missing == 0 and sim.rejected == 0
-    sc = load_scenario(path, over)
     offline = run_scenario(sc)
     kinds = ('switch_to_ll', 'return_to_vr', 'unresolved', 'range_guard', 'stalled')
     switch = [e for e in offline['events'] if e['kind'] in kinds]
