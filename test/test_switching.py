@@ -116,3 +116,25 @@ def test_under_held_a_colliding_robot_the_safety_layer_holds_yields_after_the_ho
         assert got == expect
         if expect:
             assert logic.modes['follower4'] is not None
+
+
+def test_under_held_a_base_with_an_acceleration_limit_is_held_only_after_reaching_speed():
+    """On a base with accel_max the hold starts counting as before but needs HOLD_TIME
+    plus the time the base takes to reach the speed VR asks from rest: standing follower4
+    does not yield just before that, and does (by the hold, no progress check's 'stalled')
+    just after."""
+    from formation_ros.core.switching import HOLD_TIME
+    from formation_ros.core.virtual_robot import vr_tracking_control
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'held'),
+                                                       ('accel_max', 20.0)])
+    p = poses(follower4=(2.0, -14.0, UP))
+    f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
+    v, _ = vr_tracking_control(p['follower4'], p['reference'], 0.0, *f4.clearance, sc.gain)
+    due = HOLD_TIME + min(abs(v), sc.v_bound) / 20.0
+    assert 0.5 < due < 1.9        # between the progress checks at 1 s and 2 s
+    logic = SwitchingLogic(sc)
+    standing = {n: (0.0, 0.0) for n in p}
+    for t in (0.0, HOLD_TIME, 0.5, due - 0.05):
+        assert logic.update(t, p, standing) == [], t
+    assert [(e.kind, e.robot) for e in logic.update(due + 0.05, p, standing)] == \
+        [(SWITCH_TO_LL, 'follower4')]

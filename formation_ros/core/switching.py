@@ -139,7 +139,8 @@ def _held(t, n, poses, twists, clearance, look, phase_f):
     and the speed it has below HOLD_SHARE of the one eq. (9) asks (capped by the base's, at
     least HOLD_SPEED, with the reference's speed as heard) since ``phase_f[n][S_FREE_T]``?
     (A time, not one step: a robot that starts at rest, or accelerates within its limits,
-    is slower than VR asks for a moment without being held.)"""
+    is slower than VR asks for a moment without being held; on a base with an acceleration
+    limit HOLD_TIME plus the time it takes to reach the speed asked from rest.)"""
     ex, ey = formation_error(poses[n], poses[REF], clearance[n][0], clearance[n][1])
     v_vr, _ = vr_tracking_control(poses[n], poses[REF], twists[REF][0], clearance[n][0],
                                   clearance[n][1], look.gain)
@@ -148,7 +149,10 @@ def _held(t, n, poses, twists, clearance, look, phase_f):
             abs(twists[n][0]) >= HOLD_SHARE * asked):
         phase_f[n][S_FREE_T] = t
         return False
-    return t - phase_f[n][S_FREE_T] >= HOLD_TIME - PHASE_END_TOLERANCE
+    # on a base with an acceleration limit, the time it needs to reach that speed from rest
+    accel = look.base.limits.accel_max
+    reach = asked / accel if accel > 0.0 else 0.0
+    return t - phase_f[n][S_FREE_T] >= HOLD_TIME + reach - PHASE_END_TOLERANCE
 
 
 @jitable(inline=True)
