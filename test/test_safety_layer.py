@@ -390,3 +390,29 @@ def test_a_follower_the_reference_drives_into_gets_away_under_a_camera(nominal_w
     speed, it turns no faster than keeps them on their side; standing, it turns to face along
     the line. Before: 4.46 / 3.96 m at 8 / -8 rad/s, 1.41 m at -20 and 50."""
     assert reference_driving_into(nominal_w, 1 / 30 + 0.05) > 2 * D
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason='a known contact (docs/comparison.md, "Twenty-four '
+                   'followers, a first look"): a follower driving backward into one stood at '
+                   "the range's edge; the filter's stand under limits takes more room than left")
+def test_twenty_four_followers_on_real_bases_do_not_touch_development_start():
+    """Development seed 115's first start of twenty_four_followers under the real-bases
+    condition (d) (the diff drive with a motor lag and limits, the camera, noise and delay),
+    the default strategy: no two bodies touch (it touched at 6.58 s, 4.125 m)."""
+    from formation_ros.batch import iter_draws, sample_noise_seed
+    from formation_ros.core import engine
+    from formation_ros.core.scenario import read_parameter_file, scenario_from_parameters
+    from support import config_path
+    flat = read_parameter_file(config_path('twenty_four_followers'))
+    flat.update({'robot_model': 'diff_drive', 'wheel_base': 4.0, 'wheel_speed_max': 20.0,
+                 'motor_time_constant': 0.1, 'accel_max': 20.0, 'alpha_max': 40.0,
+                 'pose_rate': 30.0, 'pose_latency': 0.05, 'pose_dropout': 0.02,
+                 'odom_noise': [0.02, 0.008726646259971648], 'command_delay': 0.02,
+                 'dt': 0.001, 'duration': 7.0, 'strategy': 'lookahead'})
+    start, _ = next(iter_draws(flat, 115, 3.0, 0.5))
+    start['noise_seed'] = sample_noise_seed(scenario_from_parameters(start), 0)
+    sc = scenario_from_parameters(start)
+    run = engine.simulate(sc, [[list(rb.pose) for rb in sc.robots]])[0]
+    closest = run['metrics']['min_distance']
+    assert closest['value'] > 2.0 * sc.D, closest
