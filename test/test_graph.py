@@ -145,6 +145,7 @@ def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runn
     nine at the start) and every pose the runner's to 1e-9."""
     path = config_path('twenty_four_followers')
     over = [('dt', 0.002)]
+    pytest.importorskip('numba')
     sc = load_scenario(path, over)
     # the supervisor's logic compiled, as setup.sh has it for the graph's processes (numba
     # keeps this checkout's cache apart from the installed copy's; nine designs at the start
@@ -322,8 +323,15 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
      ('wheel_speed_max', 20.0), ('motor_time_constant', 0.1), ('accel_max', 20.0),
      ('alpha_max', 40.0), ('pose_rate', 30.0), ('pose_latency', 0.05), ('pose_dropout', 0.02),
      ('odom_noise', [0.02, 0.0087]), ('command_delay', 0.02), ('noise_seed', 7)],
+    # strategy held: its hold reads every robot's heard speed each step (the engine's view,
+    # the odometry's in the graph), exact and under (d)
+    [('strategy', 'held')],
+    [('strategy', 'held'), ('robot_model', 'diff_drive'), ('wheel_base', 4.0),
+     ('wheel_speed_max', 20.0), ('motor_time_constant', 0.1), ('accel_max', 20.0),
+     ('alpha_max', 40.0), ('pose_rate', 30.0), ('pose_latency', 0.05), ('pose_dropout', 0.02),
+     ('odom_noise', [0.02, 0.0087]), ('command_delay', 0.02), ('noise_seed', 7)],
 ], ids=['lookahead', 'lookahead-disturbed', 'cbf', 'lookahead-diff-drive', 'lookahead-yield',
-        'real-bases-d'])
+        'real-bases-d', 'held', 'held-real-bases-d'])
 def test_lookahead_graph_equals_the_offline_runner(over):
     """The designed strategy (and the CBF baseline) in the node graph (the supervisor
     designs P_x and T_r by its rollouts in Python, each follower filters its command with
@@ -341,6 +349,8 @@ def test_lookahead_graph_equals_the_offline_runner(over):
     if over[0][1] == 'lookahead':
         designs = {e['design'] for e in switch if e['kind'] == 'switch_to_ll'}
         assert 'lookahead' in designs or 'robot_model' in dict(over) and designs
+    elif over[0][1] == 'held':                          # follower 2 held by follower 1
+        assert any(e['kind'] == 'switch_to_ll' for e in switch)
     else:                                               # cbf: nobody switches, it filters
         assert not switch and any(e['kind'] == 'filtered' for e in offline['events'])
     got = [e.as_dict() for e in sup.events]

@@ -393,9 +393,10 @@ def test_a_follower_the_reference_drives_into_gets_away_under_a_camera(nominal_w
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason='a known contact (docs/comparison.md, "Twenty-four '
-                   'followers, a first look"): a follower driving backward into one stood at '
-                   "the range's edge; the filter's stand under limits takes more room than left")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason='a known contact (docs/comparison.md, "Twenty-four followers, a '
+                   'first look"): a follower driving backward into one stood at the '
+                   "range's edge; the filter's stand under limits takes more room than left")
 def test_twenty_four_followers_on_real_bases_do_not_touch_development_start():
     """Development seed 115's first start of twenty_four_followers under the real-bases
     condition (d) (the diff drive with a motor lag and limits, the camera, noise and delay),

@@ -100,22 +100,36 @@ def test_under_guarded_a_collision_alone_does_not_make_a_robot_yield():
 
 def test_under_held_a_colliding_robot_the_safety_layer_holds_yields_after_the_hold_time():
     """strategy held: follower4 collides (eq. 5) with follower3, 8 m from its slot. Standing
-    (speed 0 where VR asks its cap) it yields once it has stood HOLD_TIME, not at the first
+    (speed 0 where VR asks 4.7 m/s) it yields once it has stood HOLD_TIME, not at the first
     step (a robot at rest at the start is not held yet) and without waiting for the progress
-    check; moving at the speed VR asks it is not held, and stays in VR as under guarded."""
+    check; at the speed VR asks it is not held and stays in VR as under guarded; at that
+    speed the other way it is held (it is not getting to its slot); moving as asked until
+    t1 and standing after, its hold counts from t1."""
     from formation_ros.core.switching import HOLD_TIME
+    from formation_ros.core.virtual_robot import vr_tracking_control
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'held')])
     p = poses(follower4=(2.0, -14.0, UP))
+    f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
+    asked, _ = vr_tracking_control(p['follower4'], p['reference'], 5.0, *f4.clearance, sc.gain)
+    assert asked < -1.0                 # VR asks it to back up
     standing = {n: (0.0, 0.0) for n in p}
-    moving = dict(standing, reference=(5.0, 0.0), follower4=(30.0, 0.0))
-    for twists, expect in ((standing, [(SWITCH_TO_LL, 'follower4')]), (moving, [])):
-        logic = SwitchingLogic(load_scenario(config_path('four_followers'),
-                                             [('strategy', 'held')]))
+    as_asked = dict(standing, reference=(5.0, 0.0), follower4=(asked, 0.0))
+    other_way = dict(as_asked, follower4=(-asked, 0.0))
+    yields = [(SWITCH_TO_LL, 'follower4')]
+    for twists, expect in ((standing, yields), (as_asked, []), (other_way, yields)):
+        logic = SwitchingLogic(sc)
         assert logic.update(0.0, p, twists) == []
         assert logic.update(0.5 * HOLD_TIME, p, twists) == []
         got = [(e.kind, e.robot) for e in logic.update(HOLD_TIME, p, twists)]
         assert got == expect
         if expect:
             assert logic.modes['follower4'] is not None
+    logic, t1 = SwitchingLogic(sc), 0.5
+    for t in (0.0, 0.25, t1):
+        assert logic.update(t, p, as_asked) == []
+    for t in (t1 + 0.5 * HOLD_TIME, t1 + HOLD_TIME - 0.01):
+        assert logic.update(t, p, standing) == [], t
+    assert [(e.kind, e.robot) for e in logic.update(t1 + HOLD_TIME, p, standing)] == yields
 
 
 def test_under_held_a_base_with_an_acceleration_limit_is_held_only_after_reaching_speed():
@@ -130,7 +144,7 @@ def test_under_held_a_base_with_an_acceleration_limit_is_held_only_after_reachin
     p = poses(follower4=(2.0, -14.0, UP))
     f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
     v, _ = vr_tracking_control(p['follower4'], p['reference'], 0.0, *f4.clearance, sc.gain)
-    due = HOLD_TIME + min(abs(v), sc.v_bound) / 20.0
+    due = HOLD_TIME + min(abs(v), sc.v_bound) / 20.0      # the standing reference's VR
     assert 0.5 < due < 1.9        # between the progress checks at 1 s and 2 s
     logic = SwitchingLogic(sc)
     standing = {n: (0.0, 0.0) for n in p}

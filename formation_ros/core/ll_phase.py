@@ -6,7 +6,7 @@ import typing
 VR, LL = 0, 1
 # a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b, T_r of
 # the phase; then the lookahead's progress check in VR: the time and |z_e| of its last
-# checkpoint; the last time it was not held (switching._held_since)
+# checkpoint; the last time it was not held (switching._held)
 (S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B, S_TR, S_CHECK_T, S_CHECK_E,
  S_FREE_T) = range(11)
 SW_FLOATS = 11

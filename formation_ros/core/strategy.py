@@ -9,8 +9,9 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   tracks its VR through the safety filter, which keeps it clear, and l-l control is what
   gets a held robot past the one holding it.
 - ``on_hold``: (with ``guards``, without ``on_collision``) a robot in VR that collides
-  (eq. 5) with a higher-priority robot yields at once when the safety layer holds it
-  (switching._held: its speed far below what VR asks), not only after the progress check.
+  (eq. 5) with a higher-priority robot yields once it has been held back (switching._held:
+  its speed far below what VR asks for 0.25 s, longer on a base with an acceleration
+  limit), not only after the progress check.
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
@@ -73,7 +74,7 @@ PARAMETERS = {
                       "docs/comparison.md) or 'guarded' (VR tracking through lookahead's "
                       "safety layer; only a robot that stalls yields, by a designed l-l "
                       "phase) or 'held' (as guarded, and a colliding robot the safety "
-                      "layer holds yields at once)", 'lookahead', choices=tuple(STRATEGIES)),
+                      "layer has held for 0.25 s yields)", 'lookahead', choices=tuple(STRATEGIES)),
 }
 
 

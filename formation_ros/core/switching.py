@@ -135,18 +135,23 @@ def _stalled(t, n, poses, clearance, ref, phase_f):
 
 @jitable(inline=True)
 def _held(t, n, poses, twists, clearance, look, phase_f):
-    """Has the safety layer held robot n back for HOLD_TIME: its |z_e| above STALL_ERROR,
-    and the speed it has below HOLD_SHARE of the one eq. (9) asks (capped by the base's, at
-    least HOLD_SPEED, with the reference's speed as heard) since ``phase_f[n][S_FREE_T]``?
+    """Has robot n been held back for HOLD_TIME: its |z_e| above STALL_ERROR, and its speed
+    the way eq. (9) asks below HOLD_SHARE of the one it asks (capped by the base's, at least
+    HOLD_SPEED, with the reference's speed as heard) since ``phase_f[n][S_FREE_T]``? What
+    holds it is not read (the supervisor hears speeds, not the follower's filter): the
+    safety layer, mostly; a robot that turns in place or lost its inputs counts too, and it
+    yields only where it collides (eq. 5). The clock runs whether or not it collides.
     (A time, not one step: a robot that starts at rest, or accelerates within its limits,
     is slower than VR asks for a moment without being held; on a base with an acceleration
-    limit HOLD_TIME plus the time it takes to reach the speed asked from rest.)"""
+    limit HOLD_TIME plus the time it takes to reach the speed asked from rest: more than it
+    needs to pass HOLD_SHARE of it, on purpose, and without the motor lag.)"""
     ex, ey = formation_error(poses[n], poses[REF], clearance[n][0], clearance[n][1])
     v_vr, _ = vr_tracking_control(poses[n], poses[REF], twists[REF][0], clearance[n][0],
                                   clearance[n][1], look.gain)
     asked = min(abs(v_vr), look.v_cap)
-    if (norm2(ex, ey) <= STALL_ERROR or asked < HOLD_SPEED or
-            abs(twists[n][0]) >= HOLD_SHARE * asked):
+    # the speed it has the way VR asks (a robot driven the other way is not getting there)
+    along = twists[n][0] if v_vr >= 0.0 else -twists[n][0]
+    if norm2(ex, ey) <= STALL_ERROR or asked < HOLD_SPEED or along >= HOLD_SHARE * asked:
         phase_f[n][S_FREE_T] = t
         return False
     # on a base with an acceleration limit, the time it needs to reach that speed from rest
@@ -222,7 +227,8 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
     collides with a higher-priority one (eq. 5) switches to l-l (switch_to_ll) or, with
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
     What the strategy does (``rules.caps``, strategy.py): without ``switches`` nobody
-    switches; without ``on_collision`` a collision alone does not make a robot yield;
+    switches; without ``on_collision`` a collision alone does not make a robot yield, but
+    with ``on_hold`` a colliding robot in VR that has been held (_held) does;
     without ``designs`` P_x is the paper's (sec. 3.4, by rules.design) and T_r fixed,
     with it P_x and T_r by lookahead_design (``look``: its numbers); with ``guards``
     a robot in l-l that collides with a higher-priority robot other than its leaders, so

@@ -6,6 +6,7 @@ waits and re-published steps); a report says what changed over its last period."
 
 import array
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ..wire import qos
@@ -54,25 +55,27 @@ class Health:
 
 class StepClock:
     """The compute time of each of a node's steps (perf_counter, wall): ``summary()`` gives
-    their median, 99th percentile and max in ms and how many took longer than a 100 Hz
-    loop's period (LOOP_PERIOD), the figures the issue "as fast as the fastest" holds the
-    supervisor to."""
+    their median, 99th percentile (nearest rank) and max in ms and how many took longer than
+    a 100 Hz loop's period (LOOP_PERIOD), the figures the issue "as fast as the fastest"
+    holds the supervisor to. 8 bytes a step (about 3 MB an hour at 100 Hz)."""
 
     def __init__(self):
         self.seconds = array.array('d')
+        self.over = 0
 
     def add(self, seconds):
         self.seconds.append(seconds)
+        self.over += seconds > LOOP_PERIOD
 
     def summary(self):
         n = len(self.seconds)
         if n == 0:
             return {}
-        s = sorted(self.seconds)
-        return {'steps timed': n, 'compute per step, median [ms]': round(1e3 * s[n // 2], 3),
-                'compute per step, 99% [ms]': round(1e3 * s[min(n - 1, (99 * n) // 100)], 3),
+        s = np.sort(np.frombuffer(self.seconds, dtype=float))
+        return {'steps timed': n, 'compute per step, median [ms]': round(1e3 * s[(n - 1) // 2], 3),
+                'compute per step, 99% [ms]': round(1e3 * s[(99 * n - 1) // 100], 3),
                 'compute per step, max [ms]': round(1e3 * s[-1], 3),
-                f'steps over {1e3 * LOOP_PERIOD:g} ms': sum(x > LOOP_PERIOD for x in s)}
+                f'steps over {1e3 * LOOP_PERIOD:g} ms': self.over}
 
     def line(self):
         """The summary as one line for a log."""
