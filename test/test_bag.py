@@ -126,8 +126,8 @@ def test_a_file_cut_anywhere_is_salvaged_up_to_the_cut(recorded, tmp_path):
     kept = []
     for end in range(8, len(data), max(1, len(data) // 150)):
         for extra in range(0, 9, 3):            # and a few bytes into a length field
-            if end + extra > len(data) - 8:     # only the trailing magic gone: every record,
-                continue                        # the footer's too, is whole (seen in CI)
+            if end + extra >= len(data) - 8:    # at most the trailing magic gone: every
+                continue                        # record, the footer's too, is whole (seen in CI)
             cut.write_bytes(data[:end + extra])
             topics, clean = salvage(cut)
             kept.append(sum(len(m) for _, _, _, m in topics))
