@@ -11,8 +11,9 @@ from formation_ros.core.hold import Heard, held_rows
 from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.limits import Limits
 from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step, speed_lag
-from formation_ros.core.safety_layer import (closing_bound, half_decayed, speed_barrier,
-                                             stop_point_gap, stop_travel, stopping_interval,
+from formation_ros.core.safety_layer import (STAND_SPEED, closing_bound, half_decayed,
+                                             speed_barrier, steer_bound, stop_point_gap,
+                                             stop_travel, stopping_interval,
                                              turn_while_stopping)
 
 D, MARGIN, GAMMA, R_BAR = 2.25, 0.25, 4.0, 60.0
@@ -252,6 +253,38 @@ def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
     assert speed_barrier((12.0, 4.0), *rest, UNICYCLE)[1] == 4.0
 
 
+def test_a_fast_follower_held_at_a_stand_turns_no_faster_than_its_stop_point_allows():
+    """Random crowds about follower 1, moving at up to 16 m/s on a base with accel limits:
+    where the barriers hold it at a stand, it turns to face along the line to the robot that
+    holds it, but never faster than steer_bound lets its stop point swing toward another's
+    (before, the stand's turn took no bound: a follower braking from 17 m/s in a crowd of
+    twenty-four turned its stop point into a neighbour's and touched, docs/real_bases.md,
+    session 18)."""
+    rng = random.Random(18)
+    A, accel = 0.5 / LIMITED.limits[2], LIMITED.limits[2]
+    stands = 0
+    for _ in range(2000):
+        th, v_now = rng.uniform(-math.pi, math.pi), rng.uniform(-16.0, 16.0)
+        held = [[0.0, 300.0, math.pi / 2, 0.0], [0.0, 0.0, th, v_now]]
+        while len(held) < 6:
+            ang, dist = rng.uniform(-math.pi, math.pi), rng.uniform(2 * D + MARGIN, 10.0)
+            held.append([dist * math.cos(ang), dist * math.sin(ang),
+                         rng.uniform(-math.pi, math.pi), rng.uniform(-12.0, 12.0)])
+        heard = Heard([0.0] * 6, held_rows(held), 1.0, 0.0)
+        v, w, _, stood = speed_barrier((v_now, rng.uniform(-3.0, 3.0)),
+                                       (1, (0.0, 0.0, th), v_now, 0.0), heard, InFlight([], 0),
+                                       D, (MARGIN, GAMMA, 1000.0), DT, LIMITED)
+        if not (stood or abs(v) < STAND_SPEED):
+            continue
+        stands += 1
+        v_brake = min(v_now + accel * DT, max(v_now - accel * DT, 0.0))
+        lo, hi = steer_bound((0.0, 0.0, math.cos(th), math.sin(th), v_now), heard, 1, 0.0,
+                             (2 * D + MARGIN, 0.0), (A, 0.0), v_brake, GAMMA, DT)
+        if lo <= hi:
+            assert lo - 1e-9 <= w <= hi + 1e-9, (lo, w, hi)
+    assert stands >= 50
+
+
 def test_under_a_camera_a_robot_in_the_margin_may_still_drive_away():
     """Two followers 4.575 m apart (inside 2 D + margin, as a drawn start can be), facing
     away from each other, poses 83 ms old: driving on (away) passes; facing the other, it
@@ -393,14 +426,11 @@ def test_a_follower_the_reference_drives_into_gets_away_under_a_camera(nominal_w
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason='a known contact (docs/comparison.md, "Twenty-four followers, a '
-                   'first look"): a follower driving backward into one stood at the '
-                   "range's edge; the filter's stand under limits takes more room than left")
 def test_twenty_four_followers_on_real_bases_do_not_touch_development_start():
     """Development seed 115's first start of twenty_four_followers under the real-bases
     condition (d) (the diff drive with a motor lag and limits, the camera, noise and delay),
-    the default strategy: no two bodies touch (it touched at 6.58 s, 4.125 m)."""
+    the default strategy: no two bodies touch (it touched at 6.58 s, 4.125 m, while a stand's
+    turn took no steer bound: docs/real_bases.md, session 18)."""
     from formation_ros.batch import iter_draws, sample_noise_seed
     from formation_ros.core import engine
     from formation_ros.core.scenario import read_parameter_file, scenario_from_parameters

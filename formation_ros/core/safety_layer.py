@@ -397,6 +397,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     me_stop = (x, y, math.cos(th), math.sin(th), v_now)
     body = (2.0 * D + margin, age)
     brake = (0.5 / accel if accel > 0.0 else 0.0, lag)
+    w_lo, w_hi = -math.inf, math.inf
     if braking and k_w != 0.0:
         # steer no faster toward another's stop point than braking can answer: braking
         # hardest, the base's speed on a command of 0 within one step of accel_max
@@ -408,14 +409,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             r_lo, r_hi = range_steer_bound(me_stop, heard.held[REF], ahead, brake, V_brake,
                                            common, dt)
             w_lo, w_hi = max(w_lo, r_lo), min(w_hi, r_hi)
-        w_e = k_w * w + c_w
-        if w_lo > w_hi:
-            w_e = 0.5 * (w_lo + w_hi)
-        elif w_e < w_lo:
-            w_e = w_lo
-        elif w_e > w_hi:
-            w_e = w_hi
-        w = (w_e - c_w) / k_w
+        w = steer_within(w, (w_lo, w_hi, k_w, c_w))
     # the headings of this step, the same against every robot heard (_sweep): its own
     # step; braking, to the reference's range, those its base turns through while it stops
     # too (``stop_turn``: its opening swings on while it brakes, turn_while_stopping); and
@@ -557,15 +551,16 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     # at its nominal's rate keeps its headings' sweep over a frame's age across the
     # perpendicular to it, capped toward it both ways, while it may come at the robot
     escape = braking or age > 0.0
+    steer = (w_lo, w_hi, k_w if braking else 0.0, c_w)
     if lo > hi:                     # no v meets them all: stand (it approaches no one)
         if escape and lo_by >= 0:
-            return 0.0, _escape_turn(heard.held[lo_by], x, y, th), lo_by, True
+            return 0.0, _escape_turn(heard.held[lo_by], x, y, th, steer), lo_by, True
         return 0.0, w, lo_by, True
     v_f, by = (lo, lo_by) if v < lo else (hi, hi_by)
     if escape and abs(v_f) < STAND_SPEED:
         # held at a stand all the same (beside the robot, facing across the line to it):
         # turn as a robot that no speed serves
-        return v_f, _escape_turn(heard.held[by], x, y, th), by, False
+        return v_f, _escape_turn(heard.held[by], x, y, th, steer), by, False
     if age > 0.0 and by == REF and not braking:
         # held to v_f by the reference (which does not yield for it here: it takes all of
         # the gap): turning no faster than keeps the headings it may have over a frame's age
@@ -592,13 +587,34 @@ def _camera_turn(held, x, y, th, w_e, age):
 
 
 @jitable
-def _escape_turn(held, x, y, th):
+def _escape_turn(held, x, y, th, steer):
     """The turn rate of a robot at a stand that faces along the line to the robot ``held``
     blocking it (ahead or behind, the nearer), from where a speed takes it away: beside that
-    robot, on the nominal omega, a base would stand there for good."""
+    robot, on the nominal omega, a base would stand there for good. ``steer`` = (lo, hi) of
+    the base's turn rate (steer_bound's), and its response k_w, c_w: a braking base still
+    moving would swing its stop point into another's (a contact, docs/real_bases.md,
+    session 18), so the turn stays within them."""
     err = math.atan2(y - held[1], x - held[0]) - th
     err = (err + 0.5 * math.pi) % math.pi - 0.5 * math.pi
-    return ESCAPE_GAIN * err
+    return steer_within(ESCAPE_GAIN * err, steer)
+
+
+@jitable
+def steer_within(w, steer):
+    """The command ``w`` whose turn rate on the base (k_w w + c_w) is nearest it within
+    [lo, hi] (their middle when lo > hi), ``steer`` = (lo, hi, k_w, c_w); ``w`` where
+    k_w = 0 (no bound: a base that does not brake)."""
+    lo, hi, k_w, c_w = steer
+    if k_w == 0.0:
+        return w
+    w_e = k_w * w + c_w
+    if lo > hi:
+        w_e = 0.5 * (lo + hi)
+    elif w_e < lo:
+        w_e = lo
+    elif w_e > hi:
+        w_e = hi
+    return (w_e - c_w) / k_w
 
 
 @jitable(inline=True)
