@@ -152,3 +152,68 @@ def test_under_held_a_base_with_an_acceleration_limit_is_held_only_after_reachin
         assert logic.update(t, p, standing) == [], t
     assert [(e.kind, e.robot) for e in logic.update(due + 0.05, p, standing)] == \
         [(SWITCH_TO_LL, 'follower4')]
+
+
+BASES = {'exact': [], 'camera': [('pose_rate', 30.0), ('pose_latency', 0.05)],
+         'accel limit': [('accel_max', 20.0)],
+         'motor lag': [('robot_model', 'diff_drive'), ('wheel_base', 4.0),
+                       ('motor_time_constant', 0.1)]}
+
+
+def design_that(kept, calls):
+    """A stand-in for lookahead_design that finds a P_x, kept or not (the fallback), and
+    counts its calls."""
+    def design(yielder, t, *_):
+        calls.append(t)
+        return True, kept, (0.0, -20.0), (20.0, 20.0), 1.5
+    return design
+
+
+@pytest.mark.parametrize('base', list(BASES))
+def test_the_default_yields_at_a_collision_at_once_only_where_the_base_changes_speed_at_once(
+        base, monkeypatch):
+    """strategy lookahead: follower4 collides (eq. 5) with follower3, standing. Where the base
+    changes its speed at once (the exact model, or a camera alone) it yields at the first
+    step (Fig. 1); where it brakes (an acceleration limit, a motor lag) it switches as
+    'held' does: once it has been held (HOLD_TIME plus its time to reach the speed VR asks),
+    designing nothing before."""
+    import formation_ros.core.switching as switching
+    from formation_ros.core.virtual_robot import vr_tracking_control
+    calls = []
+    monkeypatch.setattr(switching, 'lookahead_design', design_that(True, calls))
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead')] + BASES[base])
+    p = poses(follower4=(1.0, -14.0, UP))      # 5 m from follower3: outside its margin
+    standing = {n: (0.0, 0.0) for n in p}
+    logic = SwitchingLogic(sc)
+    yields = [(SWITCH_TO_LL, 'follower4', 'lookahead')]
+    first = [(e.kind, e.robot, e.design) for e in logic.update(0.0, p, standing)]
+    if base in ('exact', 'camera'):
+        assert first == yields
+        return
+    assert first == [] and logic.modes['follower4'] is None
+    f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
+    v, _ = vr_tracking_control(p['follower4'], p['reference'], 0.0, *f4.clearance, sc.gain)
+    due = switching.HOLD_TIME + (min(abs(v), sc.v_bound) / sc.accel_max if sc.accel_max else 0)
+    for t in (0.1, 0.2, due - 0.01):
+        assert logic.update(t, p, standing) == []
+    assert calls == []
+    got = [(e.kind, e.robot, e.design) for e in logic.update(due + 0.01, p, standing)]
+    assert got == yields and len(calls) == 1
+
+
+@pytest.mark.parametrize('base', ['accel limit', 'motor lag'])
+def test_on_a_base_that_brakes_a_robot_closing_in_on_a_higher_one_yields_at_once(
+        base, monkeypatch):
+    """The same collision, follower4 5 m from follower3 and driving at it at 3 m/s (their
+    paths cross): it yields at the first step, as Fig. 1 asks; backing away from it, it does
+    not; standing 4 m from it, inside the safety layer's margin (2 D + 0.25 m), it does."""
+    import formation_ros.core.switching as switching
+    calls = []
+    monkeypatch.setattr(switching, 'lookahead_design', design_that(True, calls))
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead')] + BASES[base])
+    yields = [(SWITCH_TO_LL, 'follower4')]
+    for x, speed, expect in ((1.0, 3.0, yields), (1.0, -3.0, []), (2.0, 0.0, yields)):
+        p = poses(follower4=(x, -14.0, 0.0))
+        twists = dict({n: (0.0, 0.0) for n in p}, follower4=(speed, 0.0))
+        got = [(e.kind, e.robot) for e in SwitchingLogic(sc).update(0.0, p, twists)]
+        assert got == expect, (x, speed)

@@ -58,6 +58,12 @@ def speed_lag(base, dt):
     return 0.0
 
 
+def brakes(base, dt):
+    """Can the base not change its speed at once (an acceleration limit, or a speed lag:
+    speed_lag)? Where it cannot, the safety layer keeps room to stop."""
+    return base.limits.accel_max > 0.0 or speed_lag(base, dt) > 0.0
+
+
 def heading_trig(pose):
     """(cos, sin) of a pose's heading: what model_step takes with the pose."""
     return (math.cos(pose[2]), math.sin(pose[2]))

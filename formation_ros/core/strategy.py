@@ -12,6 +12,12 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   (eq. 5) with a higher-priority robot yields once it has been held back (switching._held:
   its speed far below what VR asks for 0.25 s, longer on a base with an acceleration
   limit), not only after the progress check.
+- ``on_closing``: (with ``on_hold``) a robot in VR that collides (eq. 5) with a
+  higher-priority robot it closes in on (their distance falling faster than
+  switching.HOLD_SPEED, on the speeds as heard) or that is nearer than 2 D + margin
+  yields at once, as Fig. 1 asks: their paths cross, or the pair is inside the body distance
+  the safety layer keeps; one beside it that does not close in is left to the layer until
+  held.
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
@@ -21,6 +27,12 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
 - ``yields``: on a base with an acceleration limit the reference slows when a follower
   cannot keep clear of it alone (reference_yield.py).
 - ``safety_filter``: the filter that ``safety_filter: auto`` means under it.
+- ``braking``: the row whose switching (capabilities) applies on a base that brakes (an
+  acceleration limit or a motor lag: robot_model.brakes), if any. The designed strategy
+  yields at every collision on a base that changes speed at once; on one that brakes, at
+  a collision only where it closes in on the other robot, else once held ('closing'):
+  there each l-l phase begun costs a stop and a start, and crowds settled sooner and more
+  often so (docs/real_bases.md, session 18).
 """
 
 import typing
@@ -36,6 +48,7 @@ class Capabilities(typing.NamedTuple):
     guards: bool
     on_collision: bool
     on_hold: bool
+    on_closing: bool
 
 
 class Strategy(typing.NamedTuple):
@@ -48,33 +61,42 @@ class Strategy(typing.NamedTuple):
     yields: bool = False
     on_collision: bool = True
     on_hold: bool = False
+    on_closing: bool = False
+    braking: str = ''
 
     @property
     def capabilities(self):
         return Capabilities(self.switches, self.designs, self.guards, self.on_collision,
-                            self.on_hold)
+                            self.on_hold, self.on_closing)
 
 
 STRATEGIES = {
     'paper': Strategy(switches=True, designs=False, guards=False, safety_filter='none'),
     'lookahead': Strategy(switches=True, designs=True, guards=True,
-                          safety_filter='speed_barrier', yields=True),
+                          safety_filter='speed_barrier', yields=True,
+                          braking='closing'),
     'cbf': Strategy(switches=False, designs=False, guards=False, safety_filter='cbf'),
     'guarded': Strategy(switches=True, designs=True, guards=True,
                         safety_filter='speed_barrier', yields=True, on_collision=False),
     'held': Strategy(switches=True, designs=True, guards=True, safety_filter='speed_barrier',
                      yields=True, on_collision=False, on_hold=True),
+    'closing': Strategy(switches=True, designs=True, guards=True,
+                        safety_filter='speed_barrier', yields=True, on_collision=False,
+                        on_hold=True, on_closing=True),
 }
 
 PARAMETERS = {
     'strategy': Param('string', "Switching strategy: 'paper' (Fig. 1 and sec. 3.4 as printed), "
                       "'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
-                      "law forward; l-l robots stay checked; docs/safety.md) or 'cbf' (no "
+                      "law forward; l-l robots stay checked; on a base that brakes it "
+                      "switches as 'closing'; docs/safety.md) or 'cbf' (no "
                       "switching: VR tracking through barrier certificates, "
                       "docs/comparison.md) or 'guarded' (VR tracking through lookahead's "
                       "safety layer; only a robot that stalls yields, by a designed l-l "
                       "phase) or 'held' (as guarded, and a colliding robot the safety "
-                      "layer has held for 0.25 s yields)", 'lookahead', choices=tuple(STRATEGIES)),
+                      "layer has held for 0.25 s yields) or 'closing' (as held, and a robot "
+                      "that collides with one it closes in on yields at once)", 'lookahead',
+                      choices=tuple(STRATEGIES)),
 }
 
 
@@ -85,3 +107,13 @@ def check_parameters(val):
 def strategy_of(sc):
     """The Strategy of a Scenario."""
     return STRATEGIES[sc.strategy]
+
+
+def capabilities_of(sc):
+    """The Capabilities of a Scenario's strategy on its base: the ``braking`` row's where
+    the base brakes (robot_model.brakes)."""
+    from .robot_model import base_of, brakes
+    row = strategy_of(sc)
+    if row.braking and brakes(base_of(sc), sc.period):
+        row = STRATEGIES[row.braking]
+    return row.capabilities

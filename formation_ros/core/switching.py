@@ -33,10 +33,11 @@ from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_FREE_T, S_I
                        SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
-from .strategy import strategy_of
+from .strategy import capabilities_of
 from .virtual_robot import formation_error, vr_tracking_control
 from .yielding import (AUTO, DESIGNS, FIXED, LOOKAHEAD, LOOKAHEAD_FALLBACK,
-                       assign_target, colliding_with_higher, colliding_with_new,
+                       assign_target, closing_on_higher, colliding_with_higher,
+                       colliding_with_new,
                        formation_target, leaders_for, target_geometry)
 
 __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED',
@@ -283,6 +284,9 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
         stall = phase_i[lo][S_YIELD_FOR] if caps.guards else -1
         held = (caps.on_hold and j > 0 and mode[lo] == VR and
                 _held(t, lo, poses, twists, clearance, look, phase_f))
+        held = held or (caps.on_closing and j > 0 and mode[lo] == VR and
+                        closing_on_higher(j, poses, twists, by_prio, D, d, HOLD_SPEED,
+                                          2.0 * D + look.margin))
         if stall < 0 and not ((caps.on_collision or held) and
                               colliding_with_higher(j, poses, by_prio, D, d)):
             unresolved[lo] = 0
@@ -392,7 +396,7 @@ def design_code(sc):
 
 def rules_of(sc):
     """The SwitchingRules of a Scenario."""
-    return SwitchingRules(strategy_of(sc).capabilities, design_code(sc), sc.D, sc.d, sc.R_bar,
+    return SwitchingRules(capabilities_of(sc), design_code(sc), sc.D, sc.d, sc.R_bar,
                           sc.T_r, tuple(sc.l_desired), sc.target_margin)
 
 

@@ -9,6 +9,8 @@ higher). With three robots this is the paper's rule: the lowest-priority followe
 the reference and the other follower.
 """
 
+import math
+
 from .accessible_area import auto_point, circles_point, in_accessible_area, target_case_code
 from .collision import REF, collision_function
 from .jit import jitable, norm2
@@ -78,6 +80,30 @@ def colliding_with_higher(j, poses, by_prio, D, d):
     lo = by_prio[j]
     for i in range(j):
         if collision_function(poses[by_prio[i]], poses[lo], D, d) <= 0.0:
+            return True
+    return False
+
+
+@jitable(inline=True)
+def closing_on_higher(j, poses, twists, by_prio, D, d, speed, body):
+    """Does the robot at place j collide (eq. 5) with a higher one that it closes in on
+    faster than ``speed`` (the pair's centre distance falling, on the twists as heard), or
+    that is nearer than ``body`` (the safety layer's 2 D + margin, which it keeps pairs out
+    of and can only keep one inside from closing further: a start can be there)?"""
+    lo = by_prio[j]
+    p = poses[lo]
+    for i in range(j):
+        q = poses[by_prio[i]]
+        if collision_function(q, p, D, d) > 0.0:
+            continue
+        dx, dy = p[0] - q[0], p[1] - q[1]
+        rho = norm2(dx, dy)
+        if rho < body:
+            return True
+        vl, vh = twists[lo][0], twists[by_prio[i]][0]
+        opening = ((vl * math.cos(p[2]) - vh * math.cos(q[2])) * dx +
+                   (vl * math.sin(p[2]) - vh * math.sin(q[2])) * dy) / rho
+        if -opening > speed:
             return True
     return False
 
