@@ -312,11 +312,12 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
     [('strategy', 'lookahead'), ('robot_model', 'diff_drive'), ('wheel_base', 4.0),
      ('wheel_speed_max', 20.0), ('motor_time_constant', 0.1), ('accel_max', 20.0),
      ('alpha_max', 40.0)],
-    # acceleration limits, from a start where the reference must yield (at t = 0.64 s):
-    # the supervisor tells the reference node, which brakes as the engine's reference does
+    # acceleration limits, from a start where the reference must yield (at t = 0.76 s;
+    # development seed 119's start 705): the supervisor tells the reference node, which
+    # brakes as the engine's reference does
     [('strategy', 'lookahead'), ('accel_max', 20.0), ('alpha_max', 40.0),
-     ('follower1.pose', [7.077, -5.867, 1.355]),
-     ('follower2.pose', [7.466, -0.476, 2.212])],
+     ('follower1.pose', [7.446, -7.296, 1.832]),
+     ('follower2.pose', [7.005, -0.925, 2.112])],
     # condition (d) of the real bases: the diff drive with its lag and limits, and a camera
     # at 30 Hz, 50 ms late, 2% of frames lost, noisy, commands 20 ms late
     [('strategy', 'lookahead'), ('robot_model', 'diff_drive'), ('wheel_base', 4.0),
