@@ -217,3 +217,26 @@ def test_on_a_base_that_brakes_a_robot_closing_in_on_a_higher_one_yields_at_once
         twists = dict({n: (0.0, 0.0) for n in p}, follower4=(speed, 0.0))
         got = [(e.kind, e.robot) for e in SwitchingLogic(sc).update(0.0, p, twists)]
         assert got == expect, (x, speed)
+
+
+@pytest.mark.parametrize('base', list(BASES))
+def test_a_braking_row_differs_from_its_strategy_only_in_when_a_robot_yields(base):
+    """Every ``braking`` row names a row of STRATEGIES that filters, yields (the reference)
+    and designs as its strategy does, so only the switching changes with the base; the
+    collision table says when l-l is triggered on that base."""
+    from formation_ros.core.strategy import STRATEGIES, capabilities_of
+    from formation_ros.report.metrics import switching_words
+    for name, row in STRATEGIES.items():
+        if row.braking:
+            other = STRATEGIES[row.braking]
+            for field in ('safety_filter', 'yields', 'designs', 'switches', 'guards'):
+                assert getattr(other, field) == getattr(row, field), (name, field)
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead')] + BASES[base])
+    caps = capabilities_of(sc)
+    brakes = base in ('accel limit', 'motor lag')
+    assert caps == STRATEGIES['closing' if brakes else 'lookahead'].capabilities
+    assert caps.on_collision is not brakes
+    words = switching_words(sc)
+    assert words == ('l-l is triggered there (eq. 5) for a robot closing in or inside 2D + '
+                     'safety_margin or held by the safety layer or stalled' if brakes else
+                     'l-l is triggered there, eq. 5')

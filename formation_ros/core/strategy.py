@@ -14,7 +14,7 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   limit), not only after the progress check.
 - ``on_closing``: (with ``on_hold``) a robot in VR that collides (eq. 5) with a
   higher-priority robot it closes in on (their distance falling faster than
-  switching.HOLD_SPEED, on the speeds as heard) or that is nearer than 2 D + margin
+  switching.CLOSING_SPEED, on the speeds as heard) or that is nearer than 2 D + margin
   yields at once, as Fig. 1 asks: their paths cross, or the pair is inside the body distance
   the safety layer keeps; one beside it that does not close in is left to the layer until
   held.

@@ -4,7 +4,9 @@ At every sampling step every pair is checked with eq. (5). Of a colliding pair t
 with the lower priority (the larger number; the reference never yields) switches from VR
 tracking to l-l control for T_r, then back to VR; its leaders and the paper's P_x are
 yielding.py's. The strategy ``paper`` is that; ``lookahead`` designs P_x and T_r of each
-phase (lookahead.py) and keeps checking a robot in l-l (switching_update's docstring).
+phase (lookahead.py) and keeps checking a robot in l-l (switching_update's docstring);
+on a base that brakes it yields at a collision only where the pair closes in, else once
+held (strategy.capabilities_of: the row ``closing``).
 
 ``switching_update`` is the logic (jitable: the engine compiles it into its step loop);
 ``SwitchingLogic`` keeps its state for a caller that speaks in robot names (the supervisor
@@ -51,6 +53,9 @@ STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
 # held (_held): a robot whose speed heard has been below HOLD_SHARE of the speed VR asks
 # (at least HOLD_SPEED [m/s]) for HOLD_TIME [s] while its |z_e| is above STALL_ERROR
 HOLD_SHARE, HOLD_SPEED, HOLD_TIME = 0.5, 1.0, 0.25
+# closing (on_closing): a colliding pair whose centre distance falls faster than
+# CLOSING_SPEED [m/s] on the speeds heard is closing in (their paths cross)
+CLOSING_SPEED = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,7 +234,9 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
     fewer than two possible leaders, stays in VR (unresolved, said once per episode).
     What the strategy does (``rules.caps``, strategy.py): without ``switches`` nobody
     switches; without ``on_collision`` a collision alone does not make a robot yield, but
-    with ``on_hold`` a colliding robot in VR that has been held (_held) does;
+    with ``on_hold`` a colliding robot in VR that has been held (_held) does, and with
+    ``on_closing`` one that closes in on the higher one or is inside 2 D + margin
+    (yielding.closing_on_higher);
     without ``designs`` P_x is the paper's (sec. 3.4, by rules.design) and T_r fixed,
     with it P_x and T_r by lookahead_design (``look``: its numbers); with ``guards``
     a robot in l-l that collides with a higher-priority robot other than its leaders, so
@@ -285,7 +292,7 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
         held = (caps.on_hold and j > 0 and mode[lo] == VR and
                 _held(t, lo, poses, twists, clearance, look, phase_f))
         held = held or (caps.on_closing and j > 0 and mode[lo] == VR and
-                        closing_on_higher(j, poses, twists, by_prio, D, d, HOLD_SPEED,
+                        closing_on_higher(j, poses, twists, by_prio, D, d, CLOSING_SPEED,
                                           2.0 * D + look.margin))
         if stall < 0 and not ((caps.on_collision or held) and
                               colliding_with_higher(j, poses, by_prio, D, d)):

@@ -7,6 +7,7 @@ from ..core.metrics import (F_UNSETTLED, FINAL_FLOATS, FORMATION_TOLERANCE,
                             final_formation_errors, formation_tolerance, metrics_update,
                             new_accumulators, settle_update, summarize, unsettled_words,
                             yield_time)
+from ..core.strategy import capabilities_of
 
 
 def as_arrays(trajectory):
@@ -98,7 +99,12 @@ def switching_words(sc):
     if sc.strategy == 'cbf':
         return (f'strategy cbf: nobody switches to l-l; the barrier certificates keep the '
                 f'bodies 2D + safety_margin = {2 * sc.D + sc.safety_margin:g} apart')
-    return 'l-l is triggered there, eq. 5'
+    caps = capabilities_of(sc)
+    if caps.on_collision:
+        return 'l-l is triggered there, eq. 5'
+    when = (['closing in or inside 2D + safety_margin'] if caps.on_closing else []) + \
+        (['held by the safety layer'] if caps.on_hold else []) + ['stalled']
+    return f'l-l is triggered there (eq. 5) for a robot {" or ".join(when)}'
 
 
 def verdict(sc, metrics, trajectory, ll_tolerance=1e-3,
