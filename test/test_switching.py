@@ -184,7 +184,7 @@ def test_the_default_yields_at_a_collision_at_once_only_where_the_base_changes_s
     sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead')] + BASES[base])
     p = poses(follower4=(1.0, -14.0, UP))      # 5 m from follower3: outside its margin
     standing = {n: (0.0, 0.0) for n in p}
-    logic = SwitchingLogic(sc)
+    logic = SwitchingLogic(sc, compile=False)     # Python: the stand-in design is called
     yields = [(SWITCH_TO_LL, 'follower4', 'lookahead')]
     first = [(e.kind, e.robot, e.design) for e in logic.update(0.0, p, standing)]
     if base in ('exact', 'camera'):
@@ -215,7 +215,8 @@ def test_on_a_base_that_brakes_a_robot_closing_in_on_a_higher_one_yields_at_once
     for x, speed, expect in ((1.0, 3.0, yields), (1.0, -3.0, []), (2.0, 0.0, yields)):
         p = poses(follower4=(x, -14.0, 0.0))
         twists = dict({n: (0.0, 0.0) for n in p}, follower4=(speed, 0.0))
-        got = [(e.kind, e.robot) for e in SwitchingLogic(sc).update(0.0, p, twists)]
+        logic = SwitchingLogic(sc, compile=False)
+        got = [(e.kind, e.robot) for e in logic.update(0.0, p, twists)]
         assert got == expect, (x, speed)
 
 
