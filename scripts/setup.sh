@@ -27,14 +27,23 @@ fi
 # (scripts/test.sh does) so the executables run this checkout's code.
 "$VENV/bin/python" -m pip install -q --no-deps --force-reinstall "$ROOT" >/dev/null 2>&1 \
   || "$VENV/bin/python" -m pip install --no-deps --force-reinstall "$ROOT"
-# the supervisor's switching logic compiled once (nodes never compile on their own: 40-85 s
-# at a node's start would stall a graph's start); cached afterwards, then this takes ~2 s
+# the supervisor's switching logic and the offline engine compiled once, side by side (nodes
+# never compile on their own: 40-85 s at a node's start would stall a graph's start; the
+# first `formation run`/`batch` then loads the engine); cached per core text and shared by
+# every copy of the package (the checkout's too), so a later call takes ~2 s
 if [ "$base" -eq 0 ]; then
-  (cd / && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -c "
+  compile() {
+    (cd / && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -c "
 from formation_ros.core.scenario import load_scenario
-from formation_ros.core.switching import compile_switching
 from formation_ros.paths import resolve_config
-compile_switching(load_scenario(resolve_config('paper_outside'), [('strategy', 'lookahead')]))") \
-    || echo "formation_ros: the switching logic was not compiled (it runs as Python)" >&2
+sc = load_scenario(resolve_config('paper_outside'), [('strategy', 'lookahead')])
+$1")
+  }
+  compile "from formation_ros.core.switching import compile_switching; compile_switching(sc)" &
+  switching=$!
+  compile "from formation_ros.core.engine import warm; warm(sc)" &
+  engine=$!
+  wait "$switching" || echo "formation_ros: the switching logic was not compiled (it runs as Python)" >&2
+  wait "$engine" || echo "formation_ros: the engine was not compiled (the first long run compiles it)" >&2
 fi
 echo "formation_ros: set up in $VENV"

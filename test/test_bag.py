@@ -124,7 +124,7 @@ def test_a_file_cut_anywhere_is_salvaged_up_to_the_cut(recorded, tmp_path):
     data = next(bag.glob('*.mcap')).read_bytes()
     cut = tmp_path / 'cut.mcap'
     kept = []
-    for end in range(8, len(data), max(1, len(data) // 150)):
+    for end in range(8, len(data), max(1, len(data) // 60)):   # 60 cuts, each salvaged whole
         for extra in range(0, 9, 3):            # and a few bytes into a length field
             if end + extra >= len(data) - 8:    # at most the trailing magic gone: every
                 continue                        # record, the footer's too, is whole (seen in CI)

@@ -9,6 +9,7 @@ communication range (lost input, unresolved collisions) and six followers.
 import json
 import math
 import os
+import pathlib
 import sys
 
 import numpy as np
@@ -161,6 +162,31 @@ def test_the_engine_keeps_its_own_cache_whatever_numba_cache_dir_says(monkeypatc
     monkeypatch.setenv('NUMBA_CACHE_DIR', '/tmp/somewhere_else')
     engine.kernel(jit=True)
     assert numba.config.CACHE_DIR == engine.cache_dir()
+
+
+def test_every_copy_of_the_core_compiles_into_one_folder_of_its_text(monkeypatch, tmp_path):
+    """The checkout and the installed copy (setup.sh compiles with it) load each other's
+    compiled functions: numba's own locator would key the folder by the source's path."""
+    import shutil
+    numba = pytest.importorskip('numba')
+    from numba.core import caching
+    from formation_ros.core import switching
+    monkeypatch.setenv('FORMATION_CACHE', str(tmp_path))
+    monkeypatch.setattr(numba.config, 'CACHE_DIR', engine.cache_dir())
+    locator = engine._core_cache_locator(caching)
+    fn = switching.switching_update
+    here = locator.from_function(fn, switching.__file__)
+    assert here.get_cache_path() == os.path.join(engine.cache_dir(), engine.CORE_CACHE)
+    assert engine.compiled_cached(fn) is False
+    tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
+    (pathlib.Path(here.get_cache_path()) / f'switching.switching_update-1.{tag}.nbi').touch()
+    assert engine.compiled_cached(fn) is True
+    copy = tmp_path / 'copy' / 'switching.py'              # another copy's file: its own
+    copy.parent.mkdir()                                   # engine registers its locator
+    shutil.copy(switching.__file__, copy)
+    assert locator.from_function(fn, str(copy)) is None
+    default = caching.UserProvidedCacheLocator.from_function(fn, str(copy))
+    assert default.get_cache_path() != here.get_cache_path()
 
 
 def test_without_numba_the_engine_runs_as_python_and_says_so(monkeypatch, capsys):

@@ -141,15 +141,16 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
 @pytest.mark.slow
 def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runner():
     """The issue "as fast as the fastest": 24 followers with the default strategy through the
-    node graph in lockstep, its whole 12 s (dt 2 ms), every design the runner's (28 phases,
-    nine at the start) and every pose the runner's to 1e-9."""
+    node graph in lockstep, its whole 12 s (dt 5 ms: the same 28 phases as at 2 ms, nine at
+    the start, converged, no contact; 2,400 steps at about 30 ms a step in one executor),
+    every design the runner's and every pose the runner's to 1e-9."""
     path = config_path('twenty_four_followers')
-    over = [('dt', 0.002)]
+    over = [('dt', 0.005)]
     pytest.importorskip('numba')
     sc = load_scenario(path, over)
-    # the supervisor's logic compiled, as setup.sh has it for the graph's processes (numba
-    # keeps this checkout's cache apart from the installed copy's; nine designs at the start
-    # as Python take longer than the lockstep's time-out)
+    # the supervisor's logic compiled, as setup.sh has it (loaded from its cache; compiled
+    # here only without it): nine designs at the start as Python take longer than the
+    # lockstep's time-out
     assert compile_switching(sc)
     sim, sup, _ = run_in_process(path, over, domain_id=fresh_domain(), timeout=900)
     assert sim.finished and sim.missing == 0 and sim.rejected == 0

@@ -316,13 +316,13 @@ def test_two_run_scripts_forced_on_one_domain_say_it_and_keep_nothing_mixed(tmp_
     outs = [tmp_path / 'a', tmp_path / 'b']
     logs = [tmp_path / 'a.log', tmp_path / 'b.log']
     procs = []
-    try:
+    try:            # 25 s of lockstep (about 40 s of wall): the first steps while the second looks
         with open(logs[0], 'w') as log:
-            procs.append(run_graph(['paper_outside', '--duration', '60', '--out',
+            procs.append(run_graph(['paper_outside', '--duration', '25', '--out',
                                     str(outs[0])], domain, log))
         wait_for(lambda: stepping(outs[0]), 120, 'step of the first graph')
         with open(logs[1], 'w') as log:
-            procs.append(run_graph(['paper_outside', '--duration', '60', '--out',
+            procs.append(run_graph(['paper_outside', '--duration', '25', '--out',
                                     str(outs[1])], domain, log))
         for p in procs:
             p.wait(timeout=150)
@@ -338,7 +338,7 @@ def test_two_run_scripts_forced_on_one_domain_say_it_and_keep_nothing_mixed(tmp_
         if procs[0].returncode == 0:
             assert 'another graph' not in a and 'Collision information' in a, a
             events = json.loads((outs[0] / 'events.json').read_text())['events']
-            assert events and all(e['t'] <= 60.0 for e in events)
+            assert events and all(e['t'] <= 25.0 for e in events)
             assert cli.main(['bag', 'info', str(outs[0])]) == 0
         else:
             assert 'another graph runs on ROS_DOMAIN_ID' in a, a

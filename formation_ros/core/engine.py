@@ -9,7 +9,6 @@ Python instead (slow; for checking that both agree).
 import dataclasses
 import functools
 import hashlib
-import inspect
 import math
 import os
 import pathlib
@@ -80,18 +79,35 @@ def jit_enabled():
     return os.environ.get('FORMATION_JIT', '1') != '0'
 
 
+# the folder of cache_dir() that holds the core's compiled functions, whichever copy of the
+# package compiled them
+CORE_CACHE = 'core'
+
+
 def compiled_cached(fn=step.run_samples):
     """Is core function ``fn`` (the engine's run_samples unless said) compiled for this
-    core's text, this Python and this copy of the package, on disk (``compiled``)? numba
-    keeps each source folder's functions apart (the checkout's and an installed copy's: a
-    node that found the other's would compile at its start)."""
+    core's text and this Python, on disk (``compiled``)?"""
     tag = f'py{sys.version_info[0]}{sys.version_info[1]}'
-    try:
-        from numba.core.caching import _CacheLocator
-        where = _CacheLocator.get_suitable_cache_subpath(inspect.getfile(fn))
-    except ImportError:             # no numba: nothing compiled to load
-        return False
-    return any((pathlib.Path(cache_dir()) / where).glob(f'*.{fn.__name__}-*.{tag}.nbi'))
+    return any((pathlib.Path(cache_dir()) / CORE_CACHE).glob(f'*.{fn.__name__}-*.{tag}.nbi'))
+
+
+def _core_cache_locator(numba_caching):
+    """numba's cache locator for this copy's core functions: cache_dir()/CORE_CACHE. numba's
+    own keys the folder by the source file's path, so the checkout and the installed copy
+    (setup.sh; the nodes run it) each compiled the same text again, 60-150 s each. One
+    folder is as safe: cache_dir() is keyed by the text of every core file, and numba checks
+    each file's hash and each function's bytecode before it loads."""
+    class CoreCacheLocator(numba_caching.UserProvidedCacheLocator):
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = os.path.join(cache_dir(), CORE_CACHE)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if pathlib.Path(py_file).resolve().parent != CORE:
+                return None
+            return super().from_function(py_func, py_file)
+    return CoreCacheLocator
 
 
 def compiled(fn, what, about):
@@ -113,7 +129,10 @@ def compiled(fn, what, about):
         print(f'formation: compiling {what} (once, about {about}; cached in {cache_dir()})',
               file=sys.stderr, flush=True)
     if not _REGISTERED:
+        from numba.core import caching
         from numba.extending import register_jitable
+        impl = getattr(caching, 'CacheImpl', None) or caching._CacheImpl   # (numba < 0.61)
+        impl._locator_classes.insert(0, _core_cache_locator(caching))
         for f in JITABLE:
             # no reference counting: the core's functions never allocate, and the atomic
             # increments of every array view passed on cost half the step (docs/performance.md)
