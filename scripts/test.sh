@@ -7,4 +7,6 @@ source "$here/env.sh"
 export ROS_LOG_DIR="$ROOT/runs/test_ros_log"
 cd "$ROOT"
 ruff check formation_ros test scripts      # style first: ament's 99 columns, pyflakes
-exec python -m pytest "$@"
+# every core, each test file on one worker (its module fixtures built once); -n 0 for one
+# process (pdb, -s)
+exec python -m pytest -n auto --dist loadfile "$@"

@@ -17,7 +17,13 @@ _counter = itertools.count()
 
 
 def fresh_domain():
-    """A domain id no other test of this or a parallel run is likely to use."""
+    """A domain id no other test of this or a parallel run is likely to use: under
+    pytest-xdist (scripts/test.sh) each worker counts in a range of its own within 130-229
+    (the tests' fixed ids are below 130, run_graph.sh's own 1-101)."""
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+    if worker.startswith('gw'):
+        span = 100 // max(1, int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
+        return 130 + (int(worker[2:]) * span) % 100 + next(_counter) % span
     return 100 + (os.getpid() * 13 + next(_counter)) % 120
 
 
