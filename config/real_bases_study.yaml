@@ -1,10 +1,10 @@
 # The study of docs/real_bases.md: formation study real_bases_study
 # Bases that cannot change speed at once, and a camera with its own rate. The same starts for
-# every strategy (a batch's starts are the seed's first ones). Seed 2032: not a development
-# seed (development used 101-115) and not spent (2029, 2030 and 2031 were: runs of each were
-# looked at, sessions 12, 16 and 17; 2027 and 2028 are the safety and comparison studies').
+# every strategy (a batch's starts are the seed's first ones). Seed 2033: not a development
+# seed (development used 101-119) and not spent (2029-2032 were: runs of each were looked
+# at, sessions 12, 16, 17 and 19-20; 2027 and 2028 are the safety and comparison studies').
 study:
-  seed: 2032
+  seed: 2033
   dt: 0.001
   duration: 20.0
   strategies: [lookahead, paper, cbf]
