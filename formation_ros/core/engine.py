@@ -94,9 +94,9 @@ def compiled_cached(fn=step.run_samples):
 def _core_cache_locator(numba_caching):
     """numba's cache locator for this copy's core functions: cache_dir()/CORE_CACHE. numba's
     own keys the folder by the source file's path, so the checkout and the installed copy
-    (setup.sh; the nodes run it) each compiled the same text again, 60-150 s each. One
-    folder is as safe: cache_dir() is keyed by the text of every core file, and numba checks
-    each file's hash and each function's bytecode before it loads."""
+    (setup.sh; the nodes run it) each compiled the same text again. One folder is as safe:
+    cache_dir() is keyed by the text of every core file, and numba checks each file's hash
+    and each function's bytecode before it loads."""
     class CoreCacheLocator(numba_caching.UserProvidedCacheLocator):
         def __init__(self, py_func, py_file):
             super().__init__(py_func, py_file)
@@ -131,7 +131,7 @@ def compiled(fn, what, about):
     if not _REGISTERED:
         from numba.core import caching
         from numba.extending import register_jitable
-        impl = getattr(caching, 'CacheImpl', None) or caching._CacheImpl   # (numba < 0.61)
+        impl = getattr(caching, 'CacheImpl', None) or caching._CacheImpl   # (older numba)
         impl._locator_classes.insert(0, _core_cache_locator(caching))
         for f in JITABLE:
             # no reference counting: the core's functions never allocate, and the atomic
