@@ -230,12 +230,15 @@ def study_result(summary, folder, rows):
         {k: r[k] for k in ('sample', 'min_distance', 'time_to_converge')} for r in rows]}
 
 
-def settling_rows(results):
+def settling_rows(results, baseline='cbf'):
     """Time in formation compared on the same starts, per scenario and condition: for each
     strategy over the starts every strategy ran (a batch's starts are the seed's first), (1)
     over all of them, a run that never settles counted as the run's length, and (2) over
-    the starts where every strategy settles. Returns dicts (scenario, condition, strategy,
-    starts, settled, all_median, all_p95, both, both_median, both_p95)."""
+    the starts where both it and the ``baseline`` strategy settle, its times and the
+    baseline's there (the issue "as fast as the fastest" compares the default with the CBF
+    so; without the baseline in the study, the starts where every strategy settles).
+    Returns dicts (scenario, condition, strategy, starts, settled, all_median, all_p95,
+    both, both_median, both_p95, base_median, base_p95)."""
     groups = {}
     for r in results:
         s = r['summary']
@@ -247,32 +250,43 @@ def settling_rows(results):
         for r in batch:
             by = {row['sample']: row['time_to_converge'] for row in r['rows']}
             times.append([by.get(i) for i in range(n)])
-        both = [i for i in range(n) if all(t[i] is not None for t in times)]
+        names = [r['summary']['strategy'] for r in batch]
+        base = times[names.index(baseline)] if baseline in names else None
+        every = [i for i in range(n) if all(t[i] is not None for t in times)]
         for r, t in zip(batch, times):
             length = r['summary']['duration']
-            every = sorted(length if x is None else x for x in t)
-            common = sorted(t[i] for i in both)
+            padded = sorted(length if x is None else x for x in t)
+            both = every if base is None else [i for i in range(n) if t[i] is not None and
+                                               base[i] is not None]
+            mine = sorted(t[i] for i in both)
+            theirs = sorted((base or t)[i] for i in both)
             out.append({'scenario': scenario, 'condition': condition,
                         'strategy': r['summary']['strategy'], 'starts': n,
                         'settled': sum(x is not None for x in t),
-                        'all_median': quantile(every, 0.5), 'all_p95': quantile(every, 0.95),
-                        'both': len(both), 'both_median': quantile(common, 0.5),
-                        'both_p95': quantile(common, 0.95)})
+                        'all_median': quantile(padded, 0.5), 'all_p95': quantile(padded, 0.95),
+                        'both': len(both), 'both_median': quantile(mine, 0.5),
+                        'both_p95': quantile(mine, 0.95),
+                        'base_median': quantile(theirs, 0.5) if base else None,
+                        'base_p95': quantile(theirs, 0.95) if base else None})
     return out
 
 
-def settling_table(results):
+def settling_table(results, baseline='cbf'):
     """The markdown table of settling_rows."""
+    pair = any(r['summary']['strategy'] == baseline for r in results)
+    where = f'starts it and {baseline} settle' if pair else 'starts every strategy settles'
     lines = ['| scenario | condition | strategy | starts | settled | in formation from, all '
-             'starts (unsettled = run length): median / 95% [s] | starts every strategy '
-             'settles | there: median / 95% [s] |', '|---|---|---|---|---|---|---|---|']
+             f'starts (unsettled = run length): median / 95% [s] | {where} | there: median / '
+             '95% [s] |' + (f' {baseline} there [s] |' if pair else ''),
+             '|---|---|---|---|---|---|---|---|' + ('---|' if pair else '')]
 
     def cell(a, b):
         return '-' if a is None else f'{a:.2f} / {b:.2f}'
-    for r in settling_rows(results):
+    for r in settling_rows(results, baseline):
         lines.append(f"| {r['scenario']} | {r['condition']} | {r['strategy']} | {r['starts']} "
                      f"| {r['settled']} | {cell(r['all_median'], r['all_p95'])} | {r['both']} "
-                     f"| {cell(r['both_median'], r['both_p95'])} |")
+                     f"| {cell(r['both_median'], r['both_p95'])} |" +
+                     (f" {cell(r['base_median'], r['base_p95'])} |" if pair else ''))
     return '\n'.join(lines) + '\n'
 
 

@@ -193,20 +193,29 @@ def test_a_sample_of_a_batch_runs_alone_as_the_batch_ran_it(local, tmp_path, cap
 
 def test_settling_is_compared_on_the_same_starts_two_ways():
     """A strategy that never settles a start counts it as the run's length over all starts,
-    and the starts where every strategy settles are compared alone: the CBF's hard starts
-    do not drop out of its own median."""
-    from formation_ros.study import settling_rows
+    and the starts where it and the CBF settle are compared alone, with the CBF's times
+    there: the CBF's hard starts do not drop out of its own median, nor a third strategy's
+    unsettled starts out of the pair's."""
+    from formation_ros.study import settling_rows, settling_table
 
     def batch(strategy, times):
         return {'summary': {'scenario': 's', 'condition': 'exact', 'strategy': strategy,
                             'duration': 20.0},
                 'rows': [{'sample': i, 'time_to_converge': t} for i, t in enumerate(times)]}
-    rows = settling_rows([batch('cbf', [2.0, None, 3.0, None, 4.0]),
-                          batch('guarded', [3.0, 5.0, 4.0, 6.0, 5.0, 1.0])])
-    cbf, guarded = rows
+    three = [batch('cbf', [2.0, None, 3.0, None, 4.0]),
+             batch('guarded', [3.0, 5.0, 4.0, 6.0, 5.0, 1.0]),
+             batch('paper', [None, None, 9.0, None, 9.0])]
+    cbf, guarded, paper = settling_rows(three)
     assert (cbf['starts'], cbf['settled'], cbf['both']) == (5, 3, 3)
     assert (cbf['all_median'], cbf['all_p95']) == (4.0, 20.0)      # 2, 3, 4, 20, 20
     assert (cbf['both_median'], cbf['both_p95']) == (3.0, 4.0)
     assert (guarded['starts'], guarded['settled']) == (5, 5)     # its sixth start: not shared
     assert (guarded['all_median'], guarded['all_p95']) == (5.0, 6.0)
     assert (guarded['both_median'], guarded['both_p95']) == (4.0, 5.0)    # 3, 4, 5
+    assert (guarded['base_median'], guarded['base_p95']) == (3.0, 4.0)    # cbf's 2, 3, 4
+    assert (paper['both'], paper['both_median'], paper['base_median']) == (2, 9.0, 3.0)
+    assert '| s | exact | guarded | 5 | 5 | 5.00 / 6.00 | 3 | 4.00 / 5.00 | 3.00 / 4.00 |' in (
+        settling_table(three))
+    # without the CBF: the starts where every strategy settles (2 and 4)
+    guarded, paper = settling_rows(three[1:])
+    assert (guarded['both'], guarded['both_median'], guarded['base_median']) == (2, 4.0, None)

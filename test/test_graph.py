@@ -129,6 +129,8 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
     timed = sup.step_clock.summary()
     assert timed['steps timed'] == round(sc.duration / sc.dt) + 1
     assert 0 < timed['compute per step, median [ms]'] <= timed['compute per step, max [ms]']
+    assert 0 < timed['CPU per step, median [ms]'] <= timed['CPU per step, max [ms]']
+    assert timed['CPU: steps over 10 ms'] <= timed['compute: steps over 10 ms']
     switch = [e for e in offline['events']
               if e['kind'] in ('switch_to_ll', 'return_to_vr', 'unresolved')]
     assert [(e.kind, e.robot, e.t) for e in sup.events] == \
@@ -141,9 +143,9 @@ def test_six_followers_graph_in_one_process_equals_the_offline_runner():
 @pytest.mark.slow
 def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runner():
     """The issue "as fast as the fastest": 24 followers with the default strategy through the
-    node graph in lockstep, its whole 12 s (dt 5 ms: the same 28 phases as at 2 ms, nine at
-    the start, converged, no contact; 2,400 steps at about 30 ms a step in one executor),
-    every design the runner's and every pose the runner's to 1e-9."""
+    node graph in lockstep, its whole 12 s (dt 5 ms), converged and without contact in the
+    runner, every switch (if any: the default yields where a robot is held) and every pose
+    the runner's to 1e-9."""
     path = config_path('twenty_four_followers')
     over = [('dt', 0.005)]
     pytest.importorskip('numba')
@@ -157,7 +159,8 @@ def test_twenty_four_followers_graph_runs_to_the_end_and_equals_the_offline_runn
     offline = run_scenario(sc)
     kinds = ('switch_to_ll', 'return_to_vr', 'unresolved', 'range_guard', 'stalled')
     switch = [e for e in offline['events'] if e['kind'] in kinds]
-    assert sum(e['kind'] == 'switch_to_ll' for e in switch) >= 20
+    m = offline['metrics']
+    assert m['converged'] and not m['physical_contact'] and m['filtered_steps'] > 0
     got = [e.as_dict() for e in sup.events]
     assert [(e['kind'], e['robot'], e['t']) for e in got] == \
         [(e['kind'], e['robot'], pytest.approx(e['t'], abs=1e-9)) for e in switch]

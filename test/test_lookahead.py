@@ -112,13 +112,13 @@ def test_no_admissible_point_is_said():
 def test_lookahead_settles_the_outside_scenario_without_contact():
     """The paper's method cycles here for ever (docs/reproduction.md); the designed one
     switches once, goes around follower 1 and settles, its bodies never closer than the
-    clearance of eq. (5) allows, inside R_bar (Theorem 1)."""
+    safety layer keeps them (2 D + safety_margin), inside R_bar (Theorem 1)."""
     sc = scenario(dt=0.001, duration=20.0)
     res = run_scenario(sc)
     m = res['metrics']
     switches = [e for e in res['events'] if e['kind'] == 'switch_to_ll']
     assert [e['design'] for e in switches] == ['lookahead']
-    assert not m['physical_contact'] and m['min_distance']['value'] > 2 * sc.D + 1.0
+    assert not m['physical_contact'] and m['min_distance']['value'] > 2 * sc.D + sc.safety_margin
     assert m['within_range'] and m['converged']
     assert m['time_to_converge'] < 10.0
     assert max(m['final_formation_error'].values()) < 1e-6

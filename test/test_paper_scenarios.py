@@ -79,7 +79,7 @@ def test_more_than_three_robots_stay_collision_free():
 def test_shipped_n_robot_scenarios_run_collision_free_and_converge(name):
     run = run_scenario(load_scenario(config_path(name)))
     m = run['metrics']
-    assert m['switches'] >= 1                                   # they interact
+    assert m['switches'] >= 1 or m['filtered_steps'] > 0        # they interact
     assert m['min_distance']['value'] > 2 * D and m['within_range']
     assert max(m['final_formation_error'].values()) < 0.05
     prio = {n: run['parameters'][f'{n}.priority'] for n in run['parameters']['robots']}

@@ -211,6 +211,34 @@ def test_a_follower_behind_another_in_a_train_is_not_held_off_its_slot(world):
     assert not stood and v > 5.0 + (0.005 if world == 'accel limits' else 0.0)
 
 
+def test_on_an_exact_base_a_follower_close_behind_another_keeps_the_pace():
+    """Follower 2 6.5 m behind follower 1, both at 5 m/s along the line (h = 1.75 m): it may
+    close in at gamma h / 2 = 3.5 m/s beyond the pair's mean speed along the line (the
+    reciprocal split), so asked for 5.5 m/s it gets it, and at most 3.5 + (5 + v_1) / 2
+    for a speed v_1 > 0 of follower 1 (the two move the same way). The plain split (the
+    other treated as standing, its half of h alone) held it to 3.5 m/s here, and still
+    does where follower 1 stands or comes back, and with a command in flight (the two
+    may then hear different speeds)."""
+    held = [[4.0, 30.0, math.pi / 2, 5.0], [4.0, 0.0, math.pi / 2, 5.0],
+            [4.0, -6.5, math.pi / 2, 5.0]]
+    half = GAMMA * (6.5 - 2 * D - MARGIN) / 2
+
+    def asked(v, v1, flight=InFlight([], 0)):
+        held[1][3] = v1
+        return speed_barrier((v, 0.0), (2, (4.0, -6.5, math.pi / 2), 5.0, 0.0),
+                             Heard([0.0] * 3, held_rows(held), 1.0, 0.0), flight, D,
+                             (MARGIN, GAMMA, R_BAR), DT, UNICYCLE)
+    assert asked(5.5, 5.0) == (5.5, 0.0, -1, False)
+    for v1 in (2.0, 5.0):
+        v, _, by, stood = asked(20.0, v1)
+        assert by == 1 and not stood and v == pytest.approx(half + (5.0 + v1) / 2, abs=1e-9)
+    for v1 in (0.0, -2.0):
+        v, _, by, _ = asked(20.0, v1)
+        assert by == 1 and v == pytest.approx(half, abs=1e-9)
+    v, _, by, _ = asked(5.5, 5.0, InFlight([[5.0, 0.0]], 0))
+    assert by == 1 and v == pytest.approx(half, abs=1e-9)
+
+
 def test_braking_hardest_always_keeps_a_followers_half_of_the_stop_point_barrier():
     """Random pairs of followers under accel limits, h >= 0: braking hardest (one step of
     accel_max nearer rest) leaves the stop-point barrier at its half of the decay's slack

@@ -14,7 +14,9 @@ UP = math.pi / 2
 
 @pytest.fixture
 def logic():
-    return SwitchingLogic(load_scenario(config_path('four_followers')))
+    """Fig. 1 with designed phases: strategy collision (a robot yields at every collision)."""
+    return SwitchingLogic(load_scenario(config_path('four_followers'),
+                                        [('strategy', 'collision')]))
 
 
 def poses(**over):
@@ -77,12 +79,35 @@ def test_a_stalled_robot_held_back_by_a_lower_one_makes_that_one_yield():
             ((-16.0, -12.0, UP), (-6.0, -14.0, UP),
              [('stalled', 'follower2', ''), (SWITCH_TO_LL, 'follower2', 'reference')])):
         logic = SwitchingLogic(load_scenario(config_path('four_followers'),
-                                             [('strategy', 'lookahead')]))
+                                             [('strategy', 'collision')]))
         p = poses(follower2=f2, follower4=f4)
         assert [e for t in (0.0, 0.5, 1.0) for e in logic.update(t, p)] == []
         got = [(e.kind, e.robot, e.other) for e in logic.update(2.0, p)]
         assert got == expect, f4
         assert logic.modes[expect[1][1]] is not None
+
+
+def test_under_the_default_a_robot_holding_a_higher_one_back_yields_once_it_has_held_it():
+    """strategy lookahead (lower_yields): follower2, 16 m behind its slot, stands with
+    follower4 (lower priority) 7.6 m ahead on its way, nobody colliding (eq. 5): follower4
+    yields for it once follower2 has been held HOLD_TIME, not at the progress check 2 s in
+    (the same start under 'collision', above); and not while follower2 moves as VR asks."""
+    from formation_ros.core.switching import HOLD_TIME
+    from formation_ros.core.virtual_robot import vr_tracking_control
+    sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead')])
+    p = poses(follower2=(-6.0, -22.0, UP), follower4=(-6.0, -14.4, UP))
+    standing = {n: (0.0, 0.0) for n in p}
+    logic = SwitchingLogic(sc)
+    for t in (0.0, 0.5 * HOLD_TIME, HOLD_TIME - 0.01):
+        assert logic.update(t, p, standing) == [], t
+    got = [(e.kind, e.robot, e.other) for e in logic.update(HOLD_TIME, p, standing)]
+    assert got == [('stalled', 'follower2', 'follower4'),
+                   (SWITCH_TO_LL, 'follower4', 'follower2')]
+    f2 = next(rb for rb in sc.robots if rb.name == 'follower2')
+    asked, _ = vr_tracking_control(p['follower2'], p['reference'], 5.0, *f2.clearance, sc.gain)
+    moving = dict(standing, reference=(5.0, 0.0), follower2=(asked, 0.0))
+    logic = SwitchingLogic(sc)
+    assert [e for t in (0.0, HOLD_TIME, 0.5) for e in logic.update(t, p, moving)] == []
 
 
 def test_under_guarded_a_collision_alone_does_not_make_a_robot_yield():
@@ -170,13 +195,12 @@ def design_that(kept, calls):
 
 
 @pytest.mark.parametrize('base', list(BASES))
-def test_the_default_yields_at_a_collision_at_once_only_where_the_base_changes_speed_at_once(
-        base, monkeypatch):
-    """strategy lookahead: follower4 collides (eq. 5) with follower3, standing. Where the base
-    changes its speed at once (the exact model, or a camera alone) it yields at the first
-    step (Fig. 1); where it brakes (an acceleration limit, a motor lag) it switches as
-    'held' does: once it has been held (HOLD_TIME plus its time to reach the speed VR asks),
-    designing nothing before."""
+def test_the_default_yields_at_a_collision_once_held_on_every_base(base, monkeypatch):
+    """strategy lookahead: follower4 collides (eq. 5) with follower3, standing. On every
+    base it switches as 'held' does: once it has been held (HOLD_TIME, plus on a base with
+    an acceleration limit its time to reach the speed VR asks), designing nothing before
+    (on a base that changes speed at once it yielded at the first step until session 21:
+    strategy 'collision')."""
     import formation_ros.core.switching as switching
     from formation_ros.core.virtual_robot import vr_tracking_control
     calls = []
@@ -186,11 +210,7 @@ def test_the_default_yields_at_a_collision_at_once_only_where_the_base_changes_s
     standing = {n: (0.0, 0.0) for n in p}
     logic = SwitchingLogic(sc, compile=False)     # Python: the stand-in design is called
     yields = [(SWITCH_TO_LL, 'follower4', 'lookahead')]
-    first = [(e.kind, e.robot, e.design) for e in logic.update(0.0, p, standing)]
-    if base in ('exact', 'camera'):
-        assert first == yields
-        return
-    assert first == [] and logic.modes['follower4'] is None
+    assert logic.update(0.0, p, standing) == [] and logic.modes['follower4'] is None
     f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
     v, _ = vr_tracking_control(p['follower4'], p['reference'], 0.0, *f4.clearance, sc.gain)
     due = switching.HOLD_TIME + (min(abs(v), sc.v_bound) / sc.accel_max if sc.accel_max else 0)
@@ -199,6 +219,11 @@ def test_the_default_yields_at_a_collision_at_once_only_where_the_base_changes_s
     assert calls == []
     got = [(e.kind, e.robot, e.design) for e in logic.update(due + 0.01, p, standing)]
     assert got == yields and len(calls) == 1
+    collision = SwitchingLogic(load_scenario(config_path('four_followers'),
+                                             [('strategy', 'collision')] + BASES[base]),
+                               compile=False)
+    first = [(e.kind, e.robot, e.design) for e in collision.update(0.0, p, standing)]
+    assert first == (yields if base in ('exact', 'camera') else [])
 
 
 @pytest.mark.parametrize('base', ['accel limit', 'motor lag'])
@@ -236,8 +261,9 @@ def test_a_braking_row_differs_from_its_strategy_only_in_when_a_robot_yields(bas
     caps = capabilities_of(sc)
     brakes = base in ('accel limit', 'motor lag')
     assert caps == STRATEGIES['closing' if brakes else 'lookahead'].capabilities
-    assert caps.on_collision is not brakes
+    assert caps.on_closing is brakes and caps.lower_yields is not brakes
     words = switching_words(sc)
     assert words == ('l-l is triggered there (eq. 5) for a robot closing in or inside 2D + '
                      'safety_margin or held by the safety layer or stalled' if brakes else
-                     'l-l is triggered there, eq. 5')
+                     'l-l is triggered there (eq. 5) for a robot held by the safety layer, '
+                     'or for one holding a higher one back, or stalled')

@@ -10,7 +10,14 @@ n_ij = (p_i - p_j) / rho_ij:
 
 (a discrete-time-safe rate when gamma dt << 1). Responsibility is shared as in the
 Robotarium's decentralized barrier certificates: of two followers, each takes half,
-v_i (e_i . n_ij) >= -gamma h_ij / 2 (which v_i = 0 always meets while h >= 0); the reference
+v_i (e_i . n_ij) >= -gamma h_ij / 2 (which v_i = 0 always meets while h >= 0); where both
+hear the same speeds and poses (no camera, no command in flight, a base that does not
+brake) and move the same way (their heard velocities' dot product positive), each takes
+its half about the pair's mean velocity along n as heard, u_n = (v_i e_i + v_j e_j) . n /
+2, the same number for both: v_i (e_i . n_ij) >= u_n - gamma h_ij / 2, so the halves
+still add up to the pair's condition and a follower close behind another keeps the pace
+(the plain split held it to gamma h / 2 toward one driving away: crowds in ranks settled
+a second later; docs/comparison.md, session 21). The reference
 never yields, so against it the follower takes all, with the reference's heard velocity.
 Theorem 1 gets a barrier of the same form: h_r = R_bar - margin - rho_ir, with
 d rho_ir/dt = v_i (e_i . n_ir) - v_r (e_r . n_ir) <= gamma h_r (the follower's alone).
@@ -392,6 +399,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     k_v, c_v, k_w, c_w = model_response(base, u_prev, dt)
     accel = base.limits[2]
     braking = accel > 0.0 or lag > 0.0
+    # the reciprocal split needs both robots to hear the same speeds and poses: no camera's
+    # age, no command in flight
+    reciprocal = not braking and age == 0.0 and nd == 0
     v_now = u_prev[0]
     ahead = nd * dt
     me_stop = (x, y, math.cos(th), math.sin(th), v_now)
@@ -489,6 +499,12 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             # the closing speed toward m at most c_max (of two followers: this one's own
             # half): a V >= b on the base's V = k_v v + c_v
             b = toward - c_max if m == REF else -c_max
+            if m != REF and reciprocal and v_now * vm * (trig[0] * ctm + trig[1] * stm) > 0.0:
+                # two moving the same way: each its half about their mean velocity along
+                # n as heard (module docstring); the test and the mean are the same for
+                # both, so they split alike. (On every pair, crossings settled later: the
+                # one chased is held to its half about the mean too)
+                b += 0.5 * (toward + v_now * (trig[0] * nx + trig[1] * ny))
             lo, hi, lo_by, hi_by = _bound(a_lo * k_v, b - a_lo * c_v, m, lo, hi, lo_by, hi_by)
             lo, hi, lo_by, hi_by = _bound(a_hi * k_v, b - a_hi * c_v, m, lo, hi, lo_by, hi_by)
         if braking and m == REF and accel > 0.0:

@@ -18,6 +18,9 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   yields at once, as Fig. 1 asks: their paths cross, or the pair is inside the body distance
   the safety layer keeps; one beside it that does not close in is left to the layer until
   held.
+- ``lower_yields``: (with ``on_hold``) a robot in VR held back by a lower-priority robot
+  (the nearest toward its formation target) has that one yield for it at once, as the
+  progress check makes it after up to 2 s (switching._held_by_lower; assumption iv).
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
@@ -29,10 +32,14 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
 - ``safety_filter``: the filter that ``safety_filter: auto`` means under it.
 - ``braking``: the row whose switching (capabilities) applies on a base that brakes (an
   acceleration limit or a motor lag: robot_model.brakes), if any. The designed strategy
-  yields at every collision on a base that changes speed at once; on one that brakes, at
-  a collision only where it closes in on the other robot, else once held ('closing'):
-  there each l-l phase begun costs a stop and a start, and crowds settled sooner and more
-  often so (docs/real_bases.md, session 18).
+  ('lookahead') yields on a base that changes speed at once when held back (by a higher
+  robot, or holding one back: ``lower_yields``), as the field's barrier filtering with
+  switching only where a robot stalls: crowds settled there as fast as the CBF, where
+  yielding at every collision ('collision') cost a phase each (docs/comparison.md,
+  session 21). On a base that
+  brakes, at a collision only where it closes in on the other robot, else once held
+  ('closing'): there each l-l phase begun costs a stop and a start, and crowds settled
+  sooner and more often so (docs/real_bases.md, session 18).
 """
 
 import typing
@@ -49,6 +56,7 @@ class Capabilities(typing.NamedTuple):
     on_collision: bool
     on_hold: bool
     on_closing: bool
+    lower_yields: bool
 
 
 class Strategy(typing.NamedTuple):
@@ -62,20 +70,23 @@ class Strategy(typing.NamedTuple):
     on_collision: bool = True
     on_hold: bool = False
     on_closing: bool = False
+    lower_yields: bool = False
     braking: str = ''
 
     @property
     def capabilities(self):
         return Capabilities(self.switches, self.designs, self.guards, self.on_collision,
-                            self.on_hold, self.on_closing)
+                            self.on_hold, self.on_closing, self.lower_yields)
 
 
 STRATEGIES = {
     'paper': Strategy(switches=True, designs=False, guards=False, safety_filter='none'),
     'lookahead': Strategy(switches=True, designs=True, guards=True,
-                          safety_filter='speed_barrier', yields=True,
-                          braking='closing'),
+                          safety_filter='speed_barrier', yields=True, on_collision=False,
+                          on_hold=True, lower_yields=True, braking='closing'),
     'cbf': Strategy(switches=False, designs=False, guards=False, safety_filter='cbf'),
+    'collision': Strategy(switches=True, designs=True, guards=True,
+                          safety_filter='speed_barrier', yields=True, braking='closing'),
     'guarded': Strategy(switches=True, designs=True, guards=True,
                         safety_filter='speed_barrier', yields=True, on_collision=False),
     'held': Strategy(switches=True, designs=True, guards=True, safety_filter='speed_barrier',
@@ -87,11 +98,14 @@ STRATEGIES = {
 
 PARAMETERS = {
     'strategy': Param('string', "Switching strategy: 'paper' (Fig. 1 and sec. 3.4 as printed), "
-                      "'lookahead' (P_x and T_r of each l-l phase chosen by rolling the VR "
-                      "law forward; l-l robots stay checked; on a base that brakes it "
-                      "switches as 'closing'; docs/safety.md) or 'cbf' (no "
+                      "'lookahead' (VR tracking through the speed barrier; a robot yields by an "
+                      "l-l phase whose P_x and T_r are chosen by rolling the laws forward "
+                      "when it is held back, or stalls, or holds a higher one back; on a base "
+                      "that brakes it switches as 'closing'; docs/comparison.md) or 'cbf' (no "
                       "switching: VR tracking through barrier certificates, "
-                      "docs/comparison.md) or 'guarded' (VR tracking through lookahead's "
+                      "docs/comparison.md) or 'collision' (lookahead's designed phases at "
+                      "every collision, eq. 5, as Fig. 1: the default before session 21) or "
+                      "'guarded' (VR tracking through lookahead's "
                       "safety layer; only a robot that stalls yields, by a designed l-l "
                       "phase) or 'held' (as guarded, and a colliding robot the safety "
                       "layer has held for 0.25 s yields) or 'closing' (as held, and a robot "

@@ -190,6 +190,23 @@ def _progress_check(t, poses, formation, mode, phase_f, phase_i, reach, events):
             phase_i[n][S_YIELD_FOR] = n
 
 
+@jitable(inline=True)
+def _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i, reach, look, events):
+    """(lower_yields) Every follower in VR held back (_held) by a lower-priority robot
+    (_blocker) has that robot yield for it at once, as a stall does after the progress
+    check's two checkpoints (event 'stalled', its other the robot that yields): the lower
+    robot yields (assumption iv), not up to 2 STALL_TIME later."""
+    prio, by_prio, clearance = formation
+    for j in range(1, len(by_prio)):
+        n = by_prio[j]
+        if mode[n] != VR or not _held(t, n, poses, twists, clearance, look, phase_f):
+            continue
+        holder = _blocker(n, poses, prio, clearance, REF, reach)
+        if holder >= 0 and phase_i[holder][S_YIELD_FOR] < 0 and mode[holder] == VR:
+            emit(events, K_STALLED, t, n, holder)
+            phase_i[holder][S_YIELD_FOR] = n
+
+
 @jitable
 def _blocker(n, poses, prio, clearance, ref, reach):
     """The robot that holds stalled robot n back, if it is of lower priority: the robot
@@ -285,6 +302,9 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
             phase_f[n][S_FREE_T] = t            # and the hold's clock
     if caps.guards:
         _progress_check(t, poses, formation, mode, phase_f, phase_i, 2.0 * (D + d) + D, events)
+        if caps.lower_yields:
+            _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i,
+                           2.0 * (D + d) + D, look, events)
     for j in range(R):
         lo = by_prio[j]
         # the stalled robot it yields for (itself, or one it holds back): _progress_check

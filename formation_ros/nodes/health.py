@@ -54,28 +54,45 @@ class Health:
 
 
 class StepClock:
-    """The compute time of each of a node's steps (perf_counter, wall): ``summary()`` gives
-    their median, 99th percentile (nearest rank) and max in ms and how many took longer than
-    a 100 Hz loop's period (LOOP_PERIOD), the figures the issue "as fast as the fastest"
-    holds the supervisor to. 8 bytes a step (about 3 MB an hour at 100 Hz)."""
+    """The compute time of each of a node's steps: wall (perf_counter) and the thread's CPU
+    (thread_time: the same step without the time the OS ran other processes meanwhile, which
+    on a machine with fewer cores than the graph's processes is most of a slow step's).
+    ``summary()`` gives the median, 99th percentile (nearest rank) and max of each in ms and
+    which step (from 0) was the slowest, and how many took longer than a 100 Hz loop's
+    period (LOOP_PERIOD), the figures the issue
+    "as fast as the fastest" holds the supervisor to. 16 bytes a step (about 6 MB an hour
+    at 100 Hz)."""
 
     def __init__(self):
         self.seconds = array.array('d')
+        self.cpu = array.array('d')
         self.over = 0
+        self.cpu_over = 0
 
-    def add(self, seconds):
+    def add(self, seconds, cpu=None):
         self.seconds.append(seconds)
         self.over += seconds > LOOP_PERIOD
+        if cpu is not None:
+            self.cpu.append(cpu)
+            self.cpu_over += cpu > LOOP_PERIOD
 
     def summary(self):
         n = len(self.seconds)
         if n == 0:
             return {}
-        s = np.sort(np.frombuffer(self.seconds, dtype=float))
-        return {'steps timed': n, 'compute per step, median [ms]': round(1e3 * s[(n - 1) // 2], 3),
-                'compute per step, 99% [ms]': round(1e3 * s[(99 * n - 1) // 100], 3),
-                'compute per step, max [ms]': round(1e3 * s[-1], 3),
-                f'steps over {1e3 * LOOP_PERIOD:g} ms': self.over}
+        out = {'steps timed': n}
+        for what, times, over in (('compute', self.seconds, self.over),
+                                  ('CPU', self.cpu, self.cpu_over)):
+            if len(times) != n:
+                continue
+            raw = np.frombuffer(times, dtype=float)
+            s = np.sort(raw)
+            out.update({f'{what} per step, median [ms]': round(1e3 * s[(n - 1) // 2], 3),
+                        f'{what} per step, 99% [ms]': round(1e3 * s[(99 * n - 1) // 100], 3),
+                        f'{what} per step, max [ms]': round(1e3 * s[-1], 3),
+                        f'{what}: the slowest step': int(np.argmax(raw)),
+                        f'{what}: steps over {1e3 * LOOP_PERIOD:g} ms': over})
+        return out
 
     def line(self):
         """The summary as one line for a log."""

@@ -244,7 +244,7 @@ class SupervisorNode(Node):
         supervisions are then held until the sim has published each follower's odometry
         (release_supervision), so a follower finds its own odometry of the tick when its
         supervision comes."""
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.thread_time()
         sc = self.sc
         t = ns_to_time(ns)
         heard = {n: heard_from(d) for n, d in msgs.items()}
@@ -297,7 +297,7 @@ class SupervisorNode(Node):
                 self.after_release = views
             else:
                 views()
-        self.step_clock.add(time.perf_counter() - started)
+        self.step_clock.add(time.perf_counter() - started, time.thread_time() - started_cpu)
 
     def on_shutdown(self):
         """The steps' compute, one line in the log (against a 100 Hz loop)."""
