@@ -301,10 +301,11 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
             phase_f[n][S_CHECK_E] = 0.0
             phase_f[n][S_FREE_T] = t            # and the hold's clock
     if caps.guards:
-        _progress_check(t, poses, formation, mode, phase_f, phase_i, 2.0 * (D + d) + D, events)
+        reach = 2.0 * (D + d) + D
+        _progress_check(t, poses, formation, mode, phase_f, phase_i, reach, events)
         if caps.lower_yields:
-            _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i,
-                           2.0 * (D + d) + D, look, events)
+            _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i, reach, look,
+                           events)
     for j in range(R):
         lo = by_prio[j]
         # the stalled robot it yields for (itself, or one it holds back): _progress_check

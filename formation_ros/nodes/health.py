@@ -66,32 +66,25 @@ class StepClock:
     def __init__(self):
         self.seconds = array.array('d')
         self.cpu = array.array('d')
-        self.over = 0
-        self.cpu_over = 0
 
-    def add(self, seconds, cpu=None):
+    def add(self, seconds, cpu):
         self.seconds.append(seconds)
-        self.over += seconds > LOOP_PERIOD
-        if cpu is not None:
-            self.cpu.append(cpu)
-            self.cpu_over += cpu > LOOP_PERIOD
+        self.cpu.append(cpu)
 
     def summary(self):
         n = len(self.seconds)
         if n == 0:
             return {}
         out = {'steps timed': n}
-        for what, times, over in (('compute', self.seconds, self.over),
-                                  ('CPU', self.cpu, self.cpu_over)):
-            if len(times) != n:
-                continue
+        for what, times in (('compute', self.seconds), ('CPU', self.cpu)):
             raw = np.frombuffer(times, dtype=float)
             s = np.sort(raw)
             out.update({f'{what} per step, median [ms]': round(1e3 * s[(n - 1) // 2], 3),
                         f'{what} per step, 99% [ms]': round(1e3 * s[(99 * n - 1) // 100], 3),
                         f'{what} per step, max [ms]': round(1e3 * s[-1], 3),
                         f'{what}: the slowest step': int(np.argmax(raw)),
-                        f'{what}: steps over {1e3 * LOOP_PERIOD:g} ms': over})
+                        f'{what}: steps over {1e3 * LOOP_PERIOD:g} ms':
+                            int(np.count_nonzero(raw > LOOP_PERIOD))})
         return out
 
     def line(self):
