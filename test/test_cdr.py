@@ -237,3 +237,24 @@ def test_supervision_memos_never_serve_an_earlier_objects_bytes():
         st = Status(0, 'follower1', 'll', '', (('leader1', f'robot{i}'),))
         _, _, sts = decode_diagnostic_array(encode_diagnostic_array(i, [st], memo=1))
         assert sts == [st]
+
+
+def test_the_links_message_reads_in_rclpy_as_the_pairs_it_was_built_from():
+    """make_links is CDR bytes (a 300-pair message object cost the supervisor's first step
+    most of its time): rclpy reads one status per pair, OK 'up' or WARN 'down', with its
+    distance, stamped, and parse_links reads the bytes and the message alike."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from formation_ros.wire.messages import make_links, parse_links
+    names = ['reference'] + [f'follower{i}' for i in range(1, 25)]
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+    links = {p: (k % 7 != 3, 4.5 + 0.37 * k) for k, p in enumerate(pairs)}
+    data = make_links(1_797_386_267_495_600_123, links)
+    msg = deserialize_message(data, DiagnosticArray)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1_797_386_267, 495_600_123)
+    assert len(msg.status) == 300
+    for st, ((a, b), (up, dist)) in zip(msg.status, links.items()):
+        assert st.name == f'{a}-{b}' and st.message == ('up' if up else 'down')
+        assert st.level == (b'\x00' if up else b'\x01')
+        assert [(kv.key, float(kv.value)) for kv in st.values] == [('distance', dist)]
+    want = {f'{a}-{b}': up for (a, b), (up, _) in links.items()}
+    assert parse_links(data) == parse_links(msg) == want

@@ -78,6 +78,10 @@ class SupervisorNode(Node):
         self.sc = sc = declare_scenario(self)
         self.take_odometry = self.on_odom if sc.mode == 'lockstep' else self.on_odom_realtime
         self.logic = SwitchingLogic(sc)
+        if self.logic.compiled:
+            # the compiled logic's first call types its arguments (3.4 ms of CPU at 24
+            # followers, then 0.2): a throwaway logic takes it here, not the loop's first step
+            SwitchingLogic(sc).update(0.0, {rb.name: rb.pose for rb in sc.robots})
         self.names = [rb.name for rb in sc.robots]
         self.pairs = robot_pairs(self.names)
         self.ref = sc.reference.name

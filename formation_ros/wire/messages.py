@@ -285,10 +285,13 @@ def parse_event(msg):
 
 
 def make_links(ns, links):
-    """Which links are up: one status per pair, OK when up, WARN when down, with distance."""
-    return diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}', 'up' if up else 'down',
-                                        '', _pairs(distance=float(dist)))
-                                 for (a, b), (up, dist) in links.items()])
+    """Which links are up: one status per pair, OK when up, WARN when down, with distance;
+    CDR bytes (as a message object, 300 pairs took 9 ms to build and 4 ms for rclpy to
+    convert: most of the supervisor's first step at 24 followers, docs/performance.md)."""
+    return encode_diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}',
+                                               'up' if up else 'down', '',
+                                               _pairs(distance=float(dist)))
+                                        for (a, b), (up, dist) in links.items()])
 
 
 def parse_links(msg):
