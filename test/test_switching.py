@@ -265,5 +265,5 @@ def test_a_braking_row_differs_from_its_strategy_only_in_when_a_robot_yields(bas
     words = switching_words(sc)
     assert words == ('l-l is triggered there (eq. 5) for a robot closing in or inside 2D + '
                      'safety_margin or held by the safety layer or stalled' if brakes else
-                     'l-l is triggered there (eq. 5) for a robot held by the safety layer, '
-                     'or for one holding a higher one back, or stalled')
+                     'l-l is triggered there (eq. 5) for a robot held by the safety layer '
+                     'or holding a higher one back or stalled')

@@ -102,11 +102,9 @@ def switching_words(sc):
     caps = capabilities_of(sc)
     if caps.on_collision:
         return 'l-l is triggered there, eq. 5'
-    if caps.lower_yields:
-        return ('l-l is triggered there (eq. 5) for a robot held by the safety layer, or for '
-                'one holding a higher one back, or stalled')
     when = (['closing in or inside 2D + safety_margin'] if caps.on_closing else []) + \
-        (['held by the safety layer'] if caps.on_hold else []) + ['stalled']
+        (['held by the safety layer'] if caps.on_hold else []) + \
+        (['holding a higher one back'] if caps.lower_yields else []) + ['stalled']
     return f'l-l is triggered there (eq. 5) for a robot {" or ".join(when)}'
 
 
