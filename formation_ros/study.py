@@ -315,24 +315,29 @@ def study_figure(results, out):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for r in results:
         s = r['summary']
-        label = f"{s['strategy']}, {s['condition']}"
+        label = f"{s['strategy']}, {s['condition']} ({len(r['rows'])} starts)"
         a1.hist([x['min_distance'] for x in r['rows']], bins=60, histtype='step', lw=1.4,
                 label=label)
-        a2.hist([x['time_to_converge'] for x in r['rows'] if x['time_to_converge'] is not None],
-                bins=60, histtype='step', lw=1.4,
-                label=f"{label} ({100 * s['converged']:.1f}% converge)")
+        # the share of all starts in formation by t: its rise is how soon, its top how many
+        # (a run that never settles never counts), the strategies side by side on one axis
+        times = sorted(x['time_to_converge'] for x in r['rows']
+                       if x['time_to_converge'] is not None)
+        n = max(len(r['rows']), 1)
+        a2.step([0.0] + times + [s['duration']],
+                [0.0] + [(k + 1) / n for k in range(len(times))] + [len(times) / n],
+                where='post', lw=1.4, label=f"{label}: {100 * s['converged']:.1f}% converge")
     a1.axvline(2 * D, color='r', label='2D (contact)')
     a1.axvline(2 * (D + d), color='orange', ls='--', label='2(D+d)')
     a1.set_xlabel('closest approach of any pair in a run [m]')
     a1.set_ylabel('runs')
     a1.set_yscale('log')
-    a2.set_xlabel('in formation from [s] (runs that converge)')
-    if any(x['time_to_converge'] for r in results for x in r['rows']):
-        a2.set_yscale('log')
+    a2.set_xlabel('t [s]')
+    a2.set_ylabel('share of the starts in formation from t on')
+    a2.set_ylim(0.0, 1.02)
     a1.legend(fontsize=7)
     a2.legend(fontsize=7)
-    fig.suptitle(f"{s0['scenario']}: {s0['samples']} starts (seed {s0['seed']}), "
-                 f"dt = {s0['dt']:g} s, {s0['duration']:g} s")
+    fig.suptitle(f"{s0['scenario']}: seed {s0['seed']}, dt = {s0['dt']:g} s, "
+                 f"{s0['duration']:g} s")
     fig.tight_layout()
     atomic.savefig(fig, os.path.join(out, f"{s0['scenario']}.png"), dpi=110)
     plt.close(fig)
