@@ -30,15 +30,15 @@ study:
     six_followers: 2000
     twelve_followers: 2000
     twenty_four_followers: 1000
-  # under (d) the first 1,000 starts of each scenario (500 of twenty-four followers): a
-  # start under (d) costs 2-6 times one of the exact model, and the whole study in one
-  # session's budget is ~2 h of the two cores this way (~3 h with every start)
+  # under (d) the first 500 starts of each scenario (250 of twenty-four followers): a start
+  # under (d) costs 2-6 times one of the exact model; the whole study is then ~1.7 h of
+  # the two cores (~3 h with every start under (d) too)
   samples:
     paper/d: &d_starts
-      paper_outside: 1000
-      paper_inside: 1000
-      six_followers: 1000
-      twelve_followers: 1000
-      twenty_four_followers: 500
+      paper_outside: 500
+      paper_inside: 500
+      six_followers: 500
+      twelve_followers: 500
+      twenty_four_followers: 250
     lookahead/d: *d_starts
     cbf/d: *d_starts
