@@ -2,9 +2,8 @@
 # The same starts for every strategy: the paper's switching, the designed one (lookahead) and
 # VR tracking through barrier certificates (cbf). Seed 2028: not a development seed.
 # Since session 17 in the shape the issue "as fast as the fastest" asks (twenty-four
-# followers, 1,000 starts; the exact model and the real-bases condition (d)); its last runs
-# were of the four first scenarios, exact: docs/real_bases/comparison_exact.md (session 16)
-# and, for the default and the CBF, docs/comparison/exact_2028_session21.md (session 21).
+# followers, 1,000 starts; the exact model and the real-bases condition (d)); its last run,
+# whole: docs/comparison/study.md (session 22, docs/comparison.md).
 study:
   seed: 2028
   dt: 0.001
