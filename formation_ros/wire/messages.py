@@ -286,8 +286,8 @@ def parse_event(msg):
 
 def make_links(ns, links):
     """Which links are up: one status per pair, OK when up, WARN when down, with distance;
-    CDR bytes (as a message object, 300 pairs took 9 ms to build and 4 ms for rclpy to
-    convert: most of the supervisor's first step at 24 followers, docs/performance.md)."""
+    CDR bytes (as a message object, 300 pairs took 3.7-5.0 ms to build and 2.1 ms for rclpy
+    to publish, as bytes 2.8 and 0.1 ms: docs/performance.md, session 22)."""
     return encode_diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}',
                                                'up' if up else 'down', '',
                                                _pairs(distance=float(dist)))
