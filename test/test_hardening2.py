@@ -273,6 +273,27 @@ def stepping(out):
     return any(p.exists() and 'progress: step' in p.read_text(errors='replace') for p in logs)
 
 
+def lingering(out, left):
+    """What each process of ``left`` ({label: pid}) is doing: its state, its kernel wait
+    and its threads' Python stacks (run_node's SIGUSR1 dump, into its log)."""
+    said = []
+    for label, pid in left.items():
+        try:
+            with open(f'/proc/{pid}/stat', encoding='utf-8') as f:
+                state = f.read().rsplit(')', 1)[1].split()[0]
+            with open(f'/proc/{pid}/wchan', encoding='utf-8') as f:
+                wchan = f.read()
+            os.kill(pid, signal.SIGUSR1)
+        except OSError as exc:
+            said.append(f'{label} (pid {pid}): {exc}')
+            continue
+        time.sleep(1.0)
+        log = out / f'{label}.log'
+        tail = log.read_text(errors='replace')[-3000:] if log.exists() else '(no log)'
+        said.append(f'{label} (pid {pid}, state {state}, wchan {wchan}):\n{tail}')
+    return '\n'.join(said)
+
+
 def kill_left(out, proc):
     """Whatever of the run is left: SIGKILL by pid (only these processes)."""
     for pid in graph_pids(out).values():
@@ -298,8 +319,12 @@ def test_sigkilled_run_script_takes_its_graph_with_it_and_the_bag_is_finalized(
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
         t0 = time.monotonic()
-        wait_for(lambda: not any(alive(p) for p in pids.values()), 10,
-                 f'end of every process of the graph ({pids})')
+        end = t0 + 10
+        while any(alive(p) for p in pids.values()) and time.monotonic() < end:
+            time.sleep(0.2)
+        left = {label: pid for label, pid in pids.items() if alive(pid)}
+        if left:
+            pytest.fail(f'{layout}: not ended 10 s after the kill: {lingering(out, left)}')
         print(f'{layout}: every process ended {time.monotonic() - t0:.1f} s after the kill')
         assert (out / 'bag' / 'metadata.yaml').exists()
         assert cli.main(['bag', 'info', str(out)]) == 0

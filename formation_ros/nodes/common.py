@@ -1,6 +1,7 @@
 """What every node's main() does: init, spin in bounded slices, stop cleanly."""
 
 import ctypes
+import faulthandler
 import gc
 import os
 import signal
@@ -107,6 +108,8 @@ def run_node(factory, args=None, name='node'):
     """
     rclpy.init(args=args)
     die_with_parent()
+    # a node that hangs: `kill -USR1 PID` writes every thread's Python stack to its log
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     nodes = []
     code = 0
     try:
