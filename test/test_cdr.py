@@ -244,7 +244,8 @@ def test_the_links_message_reads_in_rclpy_as_the_pairs_it_was_built_from():
     most of its time): rclpy reads one status per pair, OK 'up' or WARN 'down', with its
     distance, stamped, and parse_links reads the bytes and the message alike."""
     from diagnostic_msgs.msg import DiagnosticArray
-    from formation_ros.wire.messages import make_links, parse_links
+    from formation_ros.wire.cdr import encode_diagnostic_array
+    from formation_ros.wire.messages import make_links, parse_links, statuses
     names = ['reference'] + [f'follower{i}' for i in range(1, 25)]
     pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
     links = {p: (k % 7 != 3, 4.5 + 0.37 * k) for k, p in enumerate(pairs)}
@@ -258,3 +259,7 @@ def test_the_links_message_reads_in_rclpy_as_the_pairs_it_was_built_from():
         assert [(kv.key, float(kv.value)) for kv in st.values] == [('distance', dist)]
     want = {f'{a}-{b}': up for (a, b), (up, _) in links.items()}
     assert parse_links(data) == parse_links(msg) == want
+    # byte for byte the status-by-status encoding of the statuses rclpy read (every
+    # alignment of a status: names and distance texts of every length mod 4; rclpy's own
+    # serialization leaves its padding bytes unset, so it is no reference)
+    assert data == encode_diagnostic_array(1_797_386_267_495_600_123, list(statuses(msg)[1]))

@@ -32,7 +32,7 @@ from ..core.switching import SwitchingLogic, decode_events
 from ..core.timebase import ns_to_time
 from ..wire import qos
 from ..wire.cdr import decode
-from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, make_links,
+from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, LinksMessage,
                              make_mode, make_supervision, make_yield, odometry_problem)
 from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_TOPIC,
                            mode_topic, odom_topic, supervision_topic)
@@ -84,6 +84,7 @@ class SupervisorNode(Node):
             SwitchingLogic(sc).update(0.0, {rb.name: rb.pose for rb in sc.robots})
         self.names = [rb.name for rb in sc.robots]
         self.pairs = robot_pairs(self.names)
+        self.links_message = LinksMessage(self.pairs)
         self.ref = sc.reference.name
         self.followers = [rb.name for rb in sc.followers]
         self.events = []
@@ -265,7 +266,7 @@ class SupervisorNode(Node):
         rho = pair_distance_list(poses, self.pairs)
         up = tuple(r <= sc.R_bar for r in rho)
         if up != self.links_up:
-            self.links_pub.publish(make_links(ns, self.links(up, rho)))
+            self.links_pub.publish(self.links_message.encode(ns, up, rho))
         self.links_up = up
         sent = {}
         if self.yield_rules.on:

@@ -219,6 +219,50 @@ def encode_diagnostic_array(ns, statuses, frame_id='', memo=0):
     return b''.join(parts)
 
 
+class FixedStatuses:
+    """encode_diagnostic_array for a message whose statuses are always the same names in the
+    same order, each in one of a few (level, message) ``variants``, with values under the same
+    ``keys``: the bytes of each status up to its values are built here once per variant and
+    alignment, so a message costs only its value texts (the links of 300 pairs: 4.75 ms of
+    the supervisor's first step built status by status; docs/performance.md)."""
+
+    def __init__(self, names, variants, keys, hardware_id=''):
+        self.count = len(names)
+        self.keys = [_cdr_string(k) for k in keys]
+        # [status][variant][offset % 4 of its level byte] -> (its bytes up to its first
+        # value, with that value's padding; the offset % 4 there)
+        self.heads = [[[self._head(level, name, message, hardware_id, at)
+                        for at in range(4)] for level, message in variants] for name in names]
+
+    def _head(self, level, name, message, hardware_id, at):
+        parts = [bytes((int(level) & 0xFF,))]
+        size = _aligned(parts, at + 1, [_cdr_string(name), _cdr_string(message),
+                                        _cdr_string(hardware_id), _U32.pack(len(self.keys))]
+                        + self.keys[:1])
+        parts.append(_PAD[size % 4])
+        return b''.join(parts), (size + len(parts[-1])) % 4
+
+    def encode(self, ns, variant, values, frame_id=''):
+        """The CDR bytes, stamped ``ns``: status i in ``variant[i]`` with the value texts
+        ``values[i]`` (one per key)."""
+        if len(variant) != self.count or len(values) != self.count:
+            raise ValueError(f'expected {self.count} statuses, got {len(variant)} and '
+                             f'{len(values)}')
+        parts = [_LE + b'\x00\x00', _STAMP.pack(*divmod(int(ns), 1_000_000_000))]
+        size = _aligned(parts, _STAMP.size, [_cdr_string(frame_id), _U32.pack(self.count)])
+        more = self.keys[1:]
+        for heads, v, texts in zip(self.heads, variant, values):
+            head, size = heads[v][size % 4]
+            parts.append(head)
+            if texts:
+                raw = texts[0].encode('utf-8')
+                parts.append(_U32.pack(len(raw) + 1) + raw + b'\x00')
+                size += 5 + len(raw)
+                for key, text in zip(more, texts[1:]):
+                    size = _aligned(parts, size, (key, _cdr_string(text, keep=False)))
+        return b''.join(parts)
+
+
 _SEEN = {}              # status name -> (its bytes after the level, Status): memoized
 
 

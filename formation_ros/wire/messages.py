@@ -18,7 +18,8 @@ from ..core.kinematics import quaternion_to_yaw
 from ..core.switching import Event, LLAssignment
 from ..core.timebase import NS_PER_S
 from ..core.validation import bad_pose_field, bad_stamp, bad_state_field, bad_twist_field
-from .cdr import OdomData, Status, decode_diagnostic_array, encode_diagnostic_array
+from .cdr import (FixedStatuses, OdomData, Status, decode_diagnostic_array,
+                  encode_diagnostic_array)
 
 WORLD_FRAME = 'world'
 OK, WARN, ERROR = (ord(DiagnosticStatus.OK), ord(DiagnosticStatus.WARN),
@@ -284,14 +285,28 @@ def parse_event(msg):
                  **kw)
 
 
+class LinksMessage:
+    """Which links are up, for one scenario's pairs: one status per pair ('a-b'), OK 'up' or
+    WARN 'down', with its distance; CDR bytes, every status's bytes but its distance built
+    once here (the supervisor's first step publishes all of them: 300 pairs cost it 4.75 ms
+    built status by status, as a message object 3.7-5.0 ms and 2.1 ms for rclpy to publish:
+    docs/performance.md)."""
+
+    def __init__(self, pairs):
+        self.pairs = list(pairs)
+        self.fixed = FixedStatuses([f'{a}-{b}' for a, b in self.pairs],
+                                   [(WARN, 'down'), (OK, 'up')], ['distance'])
+
+    def encode(self, ns, up, distance):
+        """``up``, ``distance``: per pair, in the order of ``pairs``."""
+        return self.fixed.encode(ns, [1 if u else 0 for u in up],
+                                 [(_text(float(d)),) for d in distance])
+
+
 def make_links(ns, links):
-    """Which links are up: one status per pair, OK when up, WARN when down, with distance;
-    CDR bytes (as a message object, 300 pairs took 3.7-5.0 ms to build and 2.1 ms for rclpy
-    to publish, as bytes 2.8 and 0.1 ms: docs/performance.md, session 22)."""
-    return encode_diagnostic_array(ns, [Status(OK if up else WARN, f'{a}-{b}',
-                                               'up' if up else 'down', '',
-                                               _pairs(distance=float(dist)))
-                                        for (a, b), (up, dist) in links.items()])
+    """LinksMessage bytes of {(a, b): (up, distance)}."""
+    return LinksMessage(links).encode(ns, [u for u, _ in links.values()],
+                                      [d for _, d in links.values()])
 
 
 def parse_links(msg):
