@@ -164,3 +164,34 @@ def test_the_rollouts_roll_the_safety_filter_in_force():
         kept, _, _ = L.rollout((2, 2, 0, 1, -1), target, T_c, T0, POSES, REST, formation_of(case),
                                rules_of(case), L.lookahead_of(case), all_in_vr(len(POSES)))
         assert kept == expect, case.safety_filter
+
+
+def test_a_rollout_that_leaves_its_robot_driving_backward_on_its_vr_is_not_kept():
+    """VR tracking leaves the heading free: a follower facing away from the reference's
+    heading, its VR on its formation target, tracks it driving backward, the unstable branch
+    of VR tracking's zero dynamics (a trailer pushed: its body swings round its VR later,
+    across its neighbour's slot; development seed 126, paper_outside start 16, at 19 s). The
+    same phase (P_x: its own point ahead, the reference and follower 1 its leaders) from the
+    robot at its target facing the reference's way is kept, from the mirrored pose on the
+    same VR (facing back) it is not, though its |z_e| ends as small."""
+    from formation_ros.core.virtual_robot import follower_pose_for, formation_error
+    sc = scenario()
+    ref = (0.0, 0.0, math.pi / 2)
+    r, l = next(rb for rb in sc.robots if rb.name == 'follower2').clearance
+    follower1 = follower_pose_for(ref[:2], ref[2], *next(
+        rb for rb in sc.robots if rb.name == 'follower1').clearance)
+    kept = {}
+    for facing in (ref[2], ref[2] - math.pi):
+        me = follower_pose_for(ref[:2], facing, r, l)
+        assert math.hypot(*formation_error(me, ref, r, l)) < 1e-9   # its VR on its target
+        poses = [ref, follower1, me]
+        state = all_in_vr(3)
+        kept[facing == ref[2]], _, err = L.rollout(
+            (2, 2, 0, 1, -1), point_ahead(me, sc.D), 0.5 * sc.T_r, 0.0, poses,
+            [(5.0, 0.0), (5.0, 0.0), (5.0 if facing == ref[2] else -5.0, 0.0)],
+            formation_of(sc), rules_of(sc), L.lookahead_of(sc), state)
+        assert err < L.TOL_CONVERGED
+        # still backward at the rollout's end (the branch is left only slowly)
+        assert math.cos(state.roll[2][L.R_TH] - state.roll[0][L.R_TH]) * (
+            1 if facing == ref[2] else -1) > 0.5
+    assert kept == {True: True, False: False}

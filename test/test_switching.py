@@ -226,6 +226,71 @@ def test_the_default_yields_at_a_collision_once_held_on_every_base(base, monkeyp
     assert first == (yields if base in ('exact', 'camera') else [])
 
 
+@pytest.mark.parametrize('base', list(BASES))
+def test_a_robot_whose_design_kept_no_rollout_stays_in_vr_and_is_designed_for_again_later(
+        base, monkeypatch):
+    """strategy lookahead: the collision above, where no rollout is kept (the design's
+    fallback). follower4 takes no phase: it stays in VR, held by its safety filter, and is
+    designed for again FALLBACK_WAIT later, not at every step before; once a rollout is
+    kept it yields with that design; with none kept for STALL_TIME it takes the fallback.
+    Under 'held' (no wait) it takes the fallback at once."""
+    import formation_ros.core.switching as switching
+    from formation_ros.core.virtual_robot import vr_tracking_control
+    calls = []
+    kept = [False]
+    monkeypatch.setattr(switching, 'lookahead_design',
+                        lambda *a: (calls.append(a[1]), (True, kept[0], (0.0, -20.0),
+                                                          (20.0, 20.0), 1.5))[1])
+    over = [('strategy', 'lookahead')] + BASES[base]
+    sc = load_scenario(config_path('four_followers'), over)
+    p = poses(follower4=(1.0, -14.0, UP))
+    standing = {n: (0.0, 0.0) for n in p}
+    f4 = next(rb for rb in sc.robots if rb.name == 'follower4')
+    v, _ = vr_tracking_control(p['follower4'], p['reference'], 0.0, *f4.clearance, sc.gain)
+    due = switching.HOLD_TIME + (min(abs(v), sc.v_bound) / sc.accel_max if sc.accel_max else 0)
+    logic = SwitchingLogic(sc, compile=False)
+    t, dt = 0.0, 0.01
+    while not calls:
+        assert [e.kind for e in logic.update(t, p, standing)] in ([], ['stalled'])
+        t += dt
+        assert t < due + 0.1
+    first = calls[0]
+    assert logic.modes['follower4'] is None                 # no phase: the fallback waits
+    while t < first + switching.FALLBACK_WAIT - dt / 2:
+        assert SWITCH_TO_LL not in [e.kind for e in logic.update(t, p, standing)]
+        t += dt
+    assert calls == [first] and logic.modes['follower4'] is None
+    kept[0] = True
+    got = [(e.kind, e.robot, e.design) for e in logic.update(t + dt, p, standing)
+           if e.kind == SWITCH_TO_LL]
+    assert got == [(SWITCH_TO_LL, 'follower4', 'lookahead')] and len(calls) == 2
+    assert calls[1] >= first + switching.FALLBACK_WAIT - 1e-9
+    # no rollout kept for STALL_TIME: then the fallback, so that it still moves
+    calls.clear()
+    kept[0] = False
+    logic = SwitchingLogic(sc, compile=False)
+    t, got = 0.0, []
+    while not got:
+        got = [(e.kind, e.robot, e.design) for e in logic.update(t, p, standing)
+               if e.kind == SWITCH_TO_LL]
+        t += dt
+        assert t < due + switching.STALL_TIME + 0.2
+    assert got == [(SWITCH_TO_LL, 'follower4', 'lookahead-fallback')]
+    assert calls[-1] - calls[0] >= switching.STALL_TIME - 1e-9
+    assert len(calls) <= switching.STALL_TIME / switching.FALLBACK_WAIT + 2
+    # without the wait (strategy 'held'): the fallback design, at the first call
+    calls.clear()
+    kept[0] = False
+    held = SwitchingLogic(load_scenario(config_path('four_followers'),
+                                        [('strategy', 'held')] + BASES[base]), compile=False)
+    t, got = 0.0, []
+    while not got and t < due + 0.1:
+        got = [(e.kind, e.robot, e.design) for e in held.update(t, p, standing)
+               if e.kind == SWITCH_TO_LL]
+        t += dt
+    assert got == [(SWITCH_TO_LL, 'follower4', 'lookahead-fallback')] and len(calls) == 1
+
+
 @pytest.mark.parametrize('base', ['accel limit', 'motor lag'])
 def test_on_a_base_that_brakes_a_robot_closing_in_on_a_higher_one_yields_at_once(
         base, monkeypatch):

@@ -6,10 +6,12 @@ import typing
 VR, LL = 0, 1
 # a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b, T_r of
 # the phase; then the lookahead's progress check in VR: the time and |z_e| of its last
-# checkpoint; the last time it was not held (switching._held)
+# checkpoint; the last time it was not held (switching._held); a robot in VR whose design
+# kept no rollout (waits): the time before which it is not designed for again, and when its
+# wait began
 (S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B, S_TR, S_CHECK_T, S_CHECK_E,
- S_FREE_T) = range(11)
-SW_FLOATS = 11
+ S_FREE_T, S_RETRY_T, S_WAIT_T0) = range(13)
+SW_FLOATS = 13
 # ints: case, design, target in area; then the stalled robot it yields for this step (-1:
 # none; itself: its own stall, switching.py)
 S_CASE, S_DESIGN, S_IN_AREA, S_YIELD_FOR = range(4)

@@ -25,15 +25,20 @@ the paper's cycle; docs/real_bases.md.) A candidate is kept when, in the rollout
   * during the designed phase its commands stay within the bounds (v_bound, omega_bound,
     v_max, omega_max) and B_ll is not singular;
   * after it, under Fig. 1 (a new collision gets the paper's automatic P_x, as the rollout
-    cannot design recursively), it ends in VR within TOL_CONVERGED of its formation target.
+    cannot design recursively), it ends in VR within TOL_CONVERGED of its formation target,
+    facing the reference's way (within 90 degrees: VR tracking leaves the heading free, and a
+    robot that tracks its VR driving backward is on the unstable branch, a trailer pushed,
+    whose body swings round its VR later, across a neighbour's slot).
 
 Each candidate is tried with two phase lengths, T_c = ``lookahead_T_share`` T_r first, then
 T_r, each unless the attractor's first rate, |z0| / ((1 - p/q) T_c), would exceed half the
 speed cap (then T_c is stretched so that it does not; once both are stretched to the same
 length it is tried once). When no candidate passes within
 MAX_ROLLOUTS rollouts, the one that stayed clear longest (then: that ended nearest its
-formation target) is taken, and the phase says so
-(design 'lookahead-fallback'), so a run never stalls without an event saying why.
+formation target) is the fallback, and a phase to it says so
+(design 'lookahead-fallback'), so a run never stalls without an event saying why; under a
+strategy that ``waits`` (strategy.py) a robot in VR takes it only after its designs have kept
+no rollout for a while (switching.py).
 """
 
 import math
@@ -299,7 +304,11 @@ def rollout(yielder, target, T_c, t, poses, twists, formation, rules, look, stat
         ex, ey = formation_error(_roll_pose(roll, stalled), _roll_pose(roll, ref),
                                  clearance[stalled][0], clearance[stalled][1])
         err = max(err, norm2(ex, ey))
-    return roll[lo][R_TEND] <= steps * h and err < TOL_CONVERGED, steps * h, err
+    # ... facing the reference's way: tracking its VR driving backward, a robot is on the
+    # unstable branch of the free heading (module docstring), which the horizon may not show
+    forward = math.cos(roll[lo][R_TH] - roll[ref][R_TH]) >= 0.0
+    return (roll[lo][R_TEND] <= steps * h and err < TOL_CONVERGED and forward, steps * h,
+            err)
 
 
 @jitable

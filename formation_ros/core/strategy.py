@@ -23,6 +23,11 @@ strategy's name or code). A new strategy is one more row of ``STRATEGIES``.
   progress check makes it after up to 2 s (switching._held_by_lower; assumption iv).
 - ``designs``: P_x and T_r of each phase by lookahead_design (lookahead.py), not the paper's
   fixed or automatic P_x (sec. 3.4) and fixed T_r.
+- ``waits``: (with ``designs``) a robot in VR whose design keeps no rollout takes no phase:
+  it stays in VR under its safety filter, which keeps it clear, and is designed for again
+  switching.FALLBACK_WAIT later; without it, it takes the design's fallback (the candidate
+  that stayed clear longest), a phase no rollout vouched for, which in crowds began chains
+  of further fallbacks (docs/comparison.md, session 23).
 - ``guards``: a robot in l-l stays checked: a nearer pair of leaders re-plans its phase, a
   phase that carries it beyond R_bar - D ends (range_guard), a robot that far stays in VR
   until VR brings it back, and a robot in VR whose formation error stalls yields as if it
@@ -57,6 +62,7 @@ class Capabilities(typing.NamedTuple):
     on_hold: bool
     on_closing: bool
     lower_yields: bool
+    waits: bool
 
 
 class Strategy(typing.NamedTuple):
@@ -71,19 +77,20 @@ class Strategy(typing.NamedTuple):
     on_hold: bool = False
     on_closing: bool = False
     lower_yields: bool = False
+    waits: bool = False
     braking: str = ''
 
     @property
     def capabilities(self):
         return Capabilities(self.switches, self.designs, self.guards, self.on_collision,
-                            self.on_hold, self.on_closing, self.lower_yields)
+                            self.on_hold, self.on_closing, self.lower_yields, self.waits)
 
 
 STRATEGIES = {
     'paper': Strategy(switches=True, designs=False, guards=False, safety_filter='none'),
     'lookahead': Strategy(switches=True, designs=True, guards=True,
                           safety_filter='speed_barrier', yields=True, on_collision=False,
-                          on_hold=True, lower_yields=True, braking='closing'),
+                          on_hold=True, lower_yields=True, waits=True, braking='closing'),
     'cbf': Strategy(switches=False, designs=False, guards=False, safety_filter='cbf'),
     'collision': Strategy(switches=True, designs=True, guards=True,
                           safety_filter='speed_barrier', yields=True, braking='closing'),
@@ -93,7 +100,7 @@ STRATEGIES = {
                      yields=True, on_collision=False, on_hold=True),
     'closing': Strategy(switches=True, designs=True, guards=True,
                         safety_filter='speed_barrier', yields=True, on_collision=False,
-                        on_hold=True, on_closing=True),
+                        on_hold=True, on_closing=True, waits=True),
 }
 
 PARAMETERS = {

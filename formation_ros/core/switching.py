@@ -31,8 +31,8 @@ from .jit import jitable, norm2
 from .ll_control import ll_distances
 from .collision import REF
 from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_FREE_T, S_IN_AREA, S_LD0,
-                       S_LD1, S_YIELD_FOR, S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY,
-                       SW_FLOATS, SW_INTS, VR,
+                       S_LD1, S_RETRY_T, S_WAIT_T0, S_YIELD_FOR, S_T0, S_THETA_A, S_THETA_B,
+                       S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import capabilities_of
@@ -56,6 +56,10 @@ HOLD_SHARE, HOLD_SPEED, HOLD_TIME = 0.5, 1.0, 0.25
 # closing (on_closing): a colliding pair whose centre distance falls faster than
 # CLOSING_SPEED [m/s] on the speeds heard is closing in (their paths cross)
 CLOSING_SPEED = 1.0
+# (waits) a robot in VR whose design kept no rollout stays in VR, under its safety filter,
+# and is designed for again FALLBACK_WAIT [s] later (HOLD_TIME's span: not tuned), for up to
+# STALL_TIME; then it takes the fallback
+FALLBACK_WAIT = 0.25
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,7 +206,9 @@ def _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i, reach, l
         if mode[n] != VR or not _held(t, n, poses, twists, clearance, look, phase_f):
             continue
         holder = _blocker(n, poses, prio, clearance, REF, reach)
-        if holder >= 0 and phase_i[holder][S_YIELD_FOR] < 0 and mode[holder] == VR:
+        # (a holder that waits for its next design, FALLBACK_WAIT, is asked again then)
+        if holder >= 0 and phase_i[holder][S_YIELD_FOR] < 0 and mode[holder] == VR and \
+                t >= phase_f[holder][S_RETRY_T]:
             emit(events, K_STALLED, t, n, holder)
             phase_i[holder][S_YIELD_FOR] = n
 
@@ -338,9 +344,20 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
             found, des, target, l_desired, case, theta_a, theta_b, inside = assign_target(
                 (lo, a, b), poses, clearance, rules, rules.design)
         elif a >= 0:
+            if mode[lo] == VR and t < phase_f[lo][S_RETRY_T]:
+                continue
             found, kept, target, l_desired, T_phase = lookahead_design(
                 (lo, j, a, b, stall if stall != lo else -1), t, poses, twists, formation,
                 rules, look, state)
+            if caps.waits and found and not kept and mode[lo] == VR:
+                # a wait goes on while the designs that fail come within STALL_TIME of each
+                # other (a stall is checked every STALL_TIME); after STALL_TIME of it the
+                # fallback is taken, so that a robot no rollout can get out still moves
+                if phase_f[lo][S_RETRY_T] == 0.0 or t - phase_f[lo][S_RETRY_T] > STALL_TIME:
+                    phase_f[lo][S_WAIT_T0] = t      # (0: it has never waited)
+                if t - phase_f[lo][S_WAIT_T0] < STALL_TIME:
+                    phase_f[lo][S_RETRY_T] = t + FALLBACK_WAIT
+                    continue
             des = LOOKAHEAD if kept else LOOKAHEAD_FALLBACK
             if found:
                 case, theta_a, theta_b, inside = target_geometry((lo, a, b), poses, clearance,
