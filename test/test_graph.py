@@ -316,12 +316,13 @@ def test_graph_reads_best_effort_and_reliable_streams_alike():
     [('strategy', 'lookahead'), ('robot_model', 'diff_drive'), ('wheel_base', 4.0),
      ('wheel_speed_max', 20.0), ('motor_time_constant', 0.1), ('accel_max', 20.0),
      ('alpha_max', 40.0)],
-    # acceleration limits, from a start where the reference must yield (at t = 0.76 s;
-    # development seed 119's start 705): the supervisor tells the reference node, which
+    # acceleration limits, from a start where the reference must yield (at t = 2.52 s;
+    # development seed 119's start 274 at dt 2 ms, 3 s: since session 23 start 705 no longer
+    # needs it): the supervisor tells the reference node, which
     # brakes as the engine's reference does
     [('strategy', 'lookahead'), ('accel_max', 20.0), ('alpha_max', 40.0),
-     ('follower1.pose', [7.446, -7.296, 1.832]),
-     ('follower2.pose', [7.005, -0.925, 2.112])],
+     ('follower1.pose', [7.765, -5.408, 1.220]),
+     ('follower2.pose', [8.713, -0.830, 2.108])],
     # condition (d) of the real bases: the diff drive with its lag and limits, and a camera
     # at 30 Hz, 50 ms late, 2% of frames lost, noisy, commands 20 ms late
     [('strategy', 'lookahead'), ('robot_model', 'diff_drive'), ('wheel_base', 4.0),
@@ -353,7 +354,10 @@ def test_lookahead_graph_equals_the_offline_runner(over):
         assert any(e['kind'] == 'reference_yield' for e in switch)
     if over[0][1] == 'lookahead':
         designs = {e['design'] for e in switch if e['kind'] == 'switch_to_ll'}
-        assert 'lookahead' in designs or 'robot_model' in dict(over) and designs
+        # (a design kept by its rollouts, or on a base that brakes and at the yield start,
+        # whose one phase is a fallback after its wait, some design)
+        assert 'lookahead' in designs or ('robot_model' in dict(over) or
+                                          'follower2.pose' in dict(over)) and designs
     elif over[0][1] == 'held':                          # follower 2 held by follower 1
         assert any(e['kind'] == 'switch_to_ll' for e in switch)
     else:                                               # cbf: nobody switches, it filters

@@ -171,8 +171,8 @@ def test_a_run_where_the_reference_yields_says_for_whom_and_how_long(tmp_path, c
     reference alone (test_graph.py's 'lookahead-yield'): the report says the reference gave
     way, for whom and for how long; a run where it never did says nothing of it."""
     sets = ('strategy=lookahead', 'accel_max=20.0', 'alpha_max=40.0',
-            'follower1.pose=[7.446,-7.296,1.832]',
-            'follower2.pose=[7.005,-0.925,2.112]')
+            'follower1.pose=[7.765,-5.408,1.220]',
+            'follower2.pose=[8.713,-0.830,2.108]')
     path, _ = offline_json(tmp_path, capsys, 'yield', *sets, dt='0.002', duration='3')
     kinds = [e['kind'] for e in json.loads(path.read_text())['events']]
     assert 'reference_yield' in kinds
