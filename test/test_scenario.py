@@ -34,6 +34,7 @@ BAD = [
     ('T_r', 'soon', r'T_r: expected a number'),
     ('target_design', 'magic', r'target_design'),
     ('reference.path', 'zigzag', r'reference\.path'),
+    ('lookahead_T_share_limited', 1.5, r'lookahead_T_share_limited: expected a share of T_r'),
 ]
 
 

@@ -86,15 +86,18 @@ PARAMETERS = {
     'lookahead_T_share': Param('double', 'lookahead: each candidate P_x is first tried '
                                'with a phase this share of T_r long, then T_r (1: T_r alone; '
                                '1 on a base with an acceleration limit)', 0.25, low=0.0),
+    'lookahead_T_share_limited': Param('double', 'lookahead: the same share on a base with '
+                                       'an acceleration limit', 0.5, low=0.0),
 }
 
 
 def check_parameters(val):
     """A rollout step no finer than the run's (under a strategy that designs), a phase's
     share of T_r at most 1."""
-    if val['lookahead_T_share'] > 1.0:
-        raise ScenarioError(f"lookahead_T_share: expected a share of T_r in (0, 1], got "
-                            f"{val['lookahead_T_share']:g}")
+    for name in ('lookahead_T_share', 'lookahead_T_share_limited'):
+        if val[name] > 1.0:
+            raise ScenarioError(f"{name}: expected a share of T_r in (0, 1], got "
+                                f"{val[name]:g}")
     if STRATEGIES[val['strategy']].designs and val['lookahead_dt'] < val['dt']:
         raise ScenarioError(f"lookahead_dt: must not be below dt = {val['dt']}, got "
                             f"{val['lookahead_dt']}")
@@ -130,11 +133,13 @@ def lookahead_of(sc):
 
 
 def phase_share(sc):
-    """The share of T_r a designed phase is first tried with: lookahead_T_share, or 1 on a
-    base with an acceleration limit (a phase half as long asks the attractor for about twice
-    the acceleration: under accel_max 20, development seed 109, paper_outside converged in
-    91.3% of 300 runs with 0.5 against 99.3% with 1; docs/comparison.md)."""
-    return 1.0 if sc.accel_max > 0.0 or sc.alpha_max > 0.0 else sc.lookahead_T_share
+    """The share of T_r a designed phase is first tried with: lookahead_T_share, or
+    lookahead_T_share_limited on a base with an acceleration limit (a phase half as long
+    asks the attractor for about twice the acceleration; 1 there until session 24, when the
+    code of session 12 cycled at 0.5; docs/comparison.md, session 24)."""
+    if sc.accel_max > 0.0 or sc.alpha_max > 0.0:
+        return sc.lookahead_T_share_limited
+    return sc.lookahead_T_share
 
 
 @jitable
