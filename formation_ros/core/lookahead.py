@@ -85,7 +85,8 @@ PARAMETERS = {
     'lookahead_dt': Param('double', 'lookahead: step of the rollout [s]', 0.02, low=0.0),
     'lookahead_T_share': Param('double', 'lookahead: each candidate P_x is first tried '
                                'with a phase this share of T_r long, then T_r (1: T_r alone; '
-                               '1 on a base with an acceleration limit)', 0.25, low=0.0),
+                               'lookahead_T_share_limited on a base with an acceleration '
+                               'limit)', 0.25, low=0.0),
     'lookahead_T_share_limited': Param('double', 'lookahead: the same share on a base with '
                                        'an acceleration limit', 0.5, low=0.0),
 }
