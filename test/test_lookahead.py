@@ -83,10 +83,10 @@ def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
 
 def test_a_base_with_an_acceleration_limit_tries_its_own_share_first():
     """lookahead_T_share on a base that changes speed at once, lookahead_T_share_limited
-    (0.5) on one with an acceleration or turn-rate limit."""
+    (1) on one with an acceleration or turn-rate limit."""
     assert L.phase_share(scenario()) == 0.25
-    assert L.phase_share(scenario(accel_max=20.0)) == 0.5
-    assert L.phase_share(scenario(alpha_max=40.0, lookahead_T_share_limited=1.0)) == 1.0
+    assert L.phase_share(scenario(accel_max=20.0)) == 1.0
+    assert L.phase_share(scenario(alpha_max=40.0, lookahead_T_share_limited=0.5)) == 0.5
 
 
 def test_the_paper_design_of_the_same_collision_is_the_one_that_cycles():

@@ -88,7 +88,7 @@ PARAMETERS = {
                                'lookahead_T_share_limited on a base with an acceleration '
                                'limit)', 0.25, low=0.0),
     'lookahead_T_share_limited': Param('double', 'lookahead: the same share on a base with '
-                                       'an acceleration limit', 0.5, low=0.0),
+                                       'an acceleration limit', 1.0, low=0.0),
 }
 
 
@@ -136,8 +136,9 @@ def lookahead_of(sc):
 def phase_share(sc):
     """The share of T_r a designed phase is first tried with: lookahead_T_share, or
     lookahead_T_share_limited on a base with an acceleration limit (a phase half as long
-    asks the attractor for about twice the acceleration; 1 there until session 24, when the
-    code of session 12 cycled at 0.5; docs/comparison.md, session 24)."""
+    asks the attractor for about twice the acceleration; under (d) 0.5 settled paper_outside
+    0.6 s sooner but twenty-four followers in 57.5% of 40 starts against 72.5% with 1:
+    docs/comparison.md, session 24)."""
     if sc.accel_max > 0.0 or sc.alpha_max > 0.0:
         return sc.lookahead_T_share_limited
     return sc.lookahead_T_share
