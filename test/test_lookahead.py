@@ -61,18 +61,21 @@ def test_the_design_goes_around_follower1_inside_the_accessible_area():
 
 
 def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
-    """The default share (0.25): the same collision gets a phase of T_r / 4, stretched
-    where the attractor's first rate would pass half the speed cap (reaching_time), whose
-    rollout passes, to a P_x in the accessible area with l^d clear of 2 (D + d); a share of
-    1 gives the phase of T_r."""
+    """The default share (0.5): the same collision gets a phase of T_r / 2 whose rollout
+    passes, to a P_x in the accessible area with l^d clear of 2 (D + d); a share of 1 gives
+    the phase of T_r. A share of 0.25 reaches the same P_x in 0.50 s, not T_r / 4: the
+    phase is stretched where the attractor's first rate would pass half the speed cap."""
     sc = scenario()
     found, kept, target, l_desired, T_c = design(sc)
+    assert found and kept and T_c == pytest.approx(0.5 * sc.T_r)
+    quarter = scenario(lookahead_T_share=0.25)
     l0 = ll_distances(POSES[2], (POSES[0], POSES[1]), sc.D)
     z = max(abs(l_desired[0] - l0[0]), abs(l_desired[1] - l0[1]))
-    assert found and kept and sc.lookahead_T_share == 0.25
-    assert T_c == pytest.approx(L.reaching_time(z, 0.25 * sc.T_r, sc.p, sc.q,
+    found_q, kept_q, target_q, _, T_q = design(quarter)
+    assert found_q and kept_q and target_q == target
+    assert T_q == pytest.approx(L.reaching_time(z, 0.25 * sc.T_r, sc.p, sc.q,
                                                 L.lookahead_of(sc).v_cap))
-    assert 0.25 * sc.T_r <= T_c < 0.5 * sc.T_r
+    assert 0.25 * sc.T_r < T_q < 0.5 * sc.T_r
     assert in_accessible_area(target, POSES[0], POSES[0], POSES[1], point_ahead(POSES[2], sc.D),
                               sc.R_bar, sc.target_margin)
     assert min(l_desired) > 2 * (sc.D + sc.d)
@@ -84,7 +87,7 @@ def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
 def test_a_base_with_an_acceleration_limit_tries_its_own_share_first():
     """lookahead_T_share on a base that changes speed at once, lookahead_T_share_limited
     (1) on one with an acceleration or turn-rate limit."""
-    assert L.phase_share(scenario()) == 0.25
+    assert L.phase_share(scenario()) == 0.5
     assert L.phase_share(scenario(accel_max=20.0)) == 1.0
     assert L.phase_share(scenario(alpha_max=40.0, lookahead_T_share_limited=0.5)) == 0.5
 

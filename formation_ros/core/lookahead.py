@@ -86,7 +86,7 @@ PARAMETERS = {
     'lookahead_T_share': Param('double', 'lookahead: each candidate P_x is first tried '
                                'with a phase this share of T_r long, then T_r (1: T_r alone; '
                                'lookahead_T_share_limited on a base with an acceleration '
-                               'limit)', 0.25, low=0.0),
+                               'limit)', 0.5, low=0.0),
     'lookahead_T_share_limited': Param('double', 'lookahead: the same share on a base with '
                                        'an acceleration limit', 1.0, low=0.0),
 }

@@ -93,6 +93,21 @@ def die_with_parent(sig=signal.SIGTERM, period=0.25):
     return pid
 
 
+def end_process(code):
+    """Leave a node's process with ``code`` once run_node has destroyed its nodes and shut
+    rclpy down: its output flushed, then os._exit, past the interpreter's finalization. A
+    node whose run script was killed (die_with_parent) was seen there still running 10 s
+    later, in the cyclic collector inside rclpy's EventHandler.__exit__ (its SIGUSR1 stack,
+    test_hardening2's sigkill test on CI); nothing of a node is left to finalize (the
+    recorder closes its bag in on_shutdown)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def run_node(factory, args=None, name='node'):
     """Create the node(s) with ``factory()`` (a node or a list of nodes sharing this process
     and one executor), spin until every one is ``finished``, one has a nonzero

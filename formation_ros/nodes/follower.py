@@ -29,7 +29,7 @@ from ..wire.messages import (decoded, heard_problem, make_event, odometry_proble
                              odometry_state, parse_mode)
 from ..wire.topics import odom_topic, supervision_topic
 from . import node_params
-from .common import run_node
+from .common import end_process, run_node
 from .health import OK, WARN
 from .robot import RobotNode
 
@@ -174,7 +174,7 @@ class FollowerNode(RobotNode):
 
 
 def main(args=None):
-    raise SystemExit(run_node(FollowerNode, args, 'follower'))
+    end_process(run_node(FollowerNode, args, 'follower'))
 
 
 if __name__ == '__main__':

@@ -13,7 +13,7 @@ from rosbags.typesys import Stores, get_typestore
 from ..core.scenario import ScenarioError
 from ..wire.topics import graph_topics
 from . import node_params
-from .common import NODE_OPTIONS, run_node
+from .common import NODE_OPTIONS, end_process, run_node
 from .params import declare_own, declare_scenario
 from .recorder import import_type
 
@@ -68,7 +68,7 @@ class LiveViewNode(Node):
 
 
 def main(args=None):
-    raise SystemExit(run_node(LiveViewNode, args, 'live'))
+    end_process(run_node(LiveViewNode, args, 'live'))
 
 
 if __name__ == '__main__':

@@ -24,7 +24,7 @@ from ..core.scenario import ScenarioError
 from ..wire import qos
 from ..wire.topics import READY_TOPIC, SCENARIO_TOPIC, graph_topics
 from . import node_params
-from .common import NODE_OPTIONS, run_node, wall_clock
+from .common import NODE_OPTIONS, end_process, run_node, wall_clock
 from .health import ERROR, OK, Health
 from .params import declare_own, declare_scenario
 
@@ -92,7 +92,7 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    raise SystemExit(run_node(RecorderNode, args, 'recorder'))
+    end_process(run_node(RecorderNode, args, 'recorder'))
 
 
 if __name__ == '__main__':

@@ -17,7 +17,7 @@ from ..wire import qos
 from ..wire.messages import decoded, odometry_problem, parse_yield
 from ..wire.topics import odom_topic, supervision_topic
 from . import node_params
-from .common import run_node
+from .common import end_process, run_node
 from .health import OK
 from .robot import RobotNode
 
@@ -140,7 +140,7 @@ class ReferenceNode(RobotNode):
 
 
 def main(args=None):
-    raise SystemExit(run_node(ReferenceNode, args, 'reference'))
+    end_process(run_node(ReferenceNode, args, 'reference'))
 
 
 if __name__ == '__main__':

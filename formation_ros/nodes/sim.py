@@ -32,7 +32,7 @@ from ..wire.cdr import OdometryWriter, decode_twist, decode_twist_stamped
 from ..wire.messages import DECODE_ERRORS, RejectCounter, set_stamp
 from ..wire.topics import CLOCK_TOPIC, ORIGIN_TOPIC, READY_TOPIC, cmd_vel_topic, odom_topic
 from . import node_params
-from .common import NODE_OPTIONS, run_node, wall_clock
+from .common import NODE_OPTIONS, end_process, run_node, wall_clock
 from .faults import DelayLine, InjectedLoss, injected_delay
 from .health import ERROR, OK, WARN, Health
 from .params import declare_own, declare_scenario
@@ -397,7 +397,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    raise SystemExit(run_node(SimNode, args, 'sim'))
+    end_process(run_node(SimNode, args, 'sim'))
 
 
 if __name__ == '__main__':

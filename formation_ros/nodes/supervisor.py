@@ -37,7 +37,7 @@ from ..wire.messages import (RejectCounter, decoded, heard_from, make_event, Lin
 from ..wire.topics import (DISTANCES_TOPIC, EVENTS_TOPIC, LINKS_TOPIC, MARKERS_TOPIC,
                            mode_topic, odom_topic, supervision_topic)
 from . import node_params
-from .common import NODE_OPTIONS, run_node, wall_clock
+from .common import NODE_OPTIONS, end_process, run_node, wall_clock
 from .faults import DelayLine, InjectedLoss, injected_delay
 from .health import OK, Health, StepClock
 from .markers import distances_message, safety_markers
@@ -358,7 +358,7 @@ class SupervisorNode(Node):
         return out
 
 def main(args=None):
-    raise SystemExit(run_node(SupervisorNode, args, 'supervisor'))
+    end_process(run_node(SupervisorNode, args, 'supervisor'))
 
 
 if __name__ == '__main__':

@@ -14,7 +14,7 @@ import functools
 
 from rclpy.parameter import Parameter
 
-from .common import run_node
+from .common import end_process, run_node
 from .sim import SimNode
 from .supervisor import SupervisorNode
 
@@ -45,7 +45,7 @@ def make_world(context=None, sim_overrides=()):
 
 
 def main(args=None):
-    raise SystemExit(run_node(make_world, args, 'world'))
+    end_process(run_node(make_world, args, 'world'))
 
 
 if __name__ == '__main__':

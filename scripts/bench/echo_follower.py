@@ -20,7 +20,7 @@ from geometry_msgs.msg import TwistStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from formation_ros.nodes.common import run_node  # noqa: E402
+from formation_ros.nodes.common import end_process, run_node  # noqa: E402
 from formation_ros.wire import qos  # noqa: E402
 from formation_ros.wire.cdr import TwistStampedWriter  # noqa: E402
 
@@ -40,4 +40,4 @@ class EchoFollower(Node):
 
 
 if __name__ == '__main__':
-    raise SystemExit(run_node(EchoFollower, sys.argv, 'follower'))
+    end_process(run_node(EchoFollower, sys.argv, 'follower'))
