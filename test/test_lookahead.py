@@ -40,6 +40,12 @@ def design(sc, poses=POSES, t=T0):
                               L.lookahead_of(sc), all_in_vr(len(poses)))
 
 
+def z_max(sc, l_desired):
+    """The larger of follower 2's two l-l distance errors at POSES, |z0| of eq. 17."""
+    l0 = ll_distances(POSES[2], (POSES[0], POSES[1]), sc.D)
+    return max(abs(l_desired[0] - l0[0]), abs(l_desired[1] - l0[1]))
+
+
 def test_the_design_goes_around_follower1_inside_the_accessible_area():
     """With a phase of T_r alone (lookahead_T_share 1) and no safety filter to roll, the
     design goes behind follower 1."""
@@ -69,12 +75,10 @@ def test_a_short_phase_is_tried_first_and_kept_when_its_rollout_passes():
     found, kept, target, l_desired, T_c = design(sc)
     assert found and kept and T_c == pytest.approx(0.5 * sc.T_r)
     quarter = scenario(lookahead_T_share=0.25)
-    l0 = ll_distances(POSES[2], (POSES[0], POSES[1]), sc.D)
-    z = max(abs(l_desired[0] - l0[0]), abs(l_desired[1] - l0[1]))
     found_q, kept_q, target_q, _, T_q = design(quarter)
     assert found_q and kept_q and target_q == target
-    assert T_q == pytest.approx(L.reaching_time(z, 0.25 * sc.T_r, sc.p, sc.q,
-                                                L.lookahead_of(sc).v_cap))
+    assert T_q == pytest.approx(L.reaching_time(z_max(sc, l_desired), 0.25 * sc.T_r, sc.p,
+                                                sc.q, L.lookahead_of(sc).v_cap))
     assert 0.25 * sc.T_r < T_q < 0.5 * sc.T_r
     assert in_accessible_area(target, POSES[0], POSES[0], POSES[1], point_ahead(POSES[2], sc.D),
                               sc.R_bar, sc.target_margin)
@@ -109,8 +113,7 @@ def test_a_speed_cap_stretches_T_c_so_the_attractor_stays_within_it():
     sc = scenario(v_max=4.0)
     found, kept, target, l_desired, T_c = design(sc)
     assert found
-    l0 = ll_distances(POSES[2], (POSES[0], POSES[1]), sc.D)
-    z = max(abs(l_desired[0] - l0[0]), abs(l_desired[1] - l0[1]))
+    z = z_max(sc, l_desired)
     s = 1.0 - sc.p / sc.q
     assert T_c > sc.T_r
     assert z / (s * T_c) <= 0.5 * 4.0 + 1e-12          # the attractor's first rate (eq. 17)
