@@ -6,12 +6,12 @@ import typing
 VR, LL = 0, 1
 # a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b, T_r of
 # the phase; then the lookahead's progress check in VR: the time and |z_e| of its last
-# checkpoint; the last time it was not held (switching._held); a robot in VR whose design
-# kept no rollout (waits): the time before which it is not designed for again, and when its
-# wait began
+# checkpoint, the sum and count of |z_e| since (under odometry noise); the last time it was
+# not held (switching._held); a robot in VR whose design kept no rollout (waits): the time
+# before which it is not designed for again, and when its wait began
 (S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B, S_TR, S_CHECK_T, S_CHECK_E,
- S_FREE_T, S_RETRY_T, S_WAIT_T0) = range(13)
-SW_FLOATS = 13
+ S_CHECK_SUM, S_CHECK_N, S_FREE_T, S_RETRY_T, S_WAIT_T0) = range(15)
+SW_FLOATS = 15
 # ints: case, design, target in area; then the stalled robot it yields for this step (-1:
 # none; itself: its own stall, switching.py)
 S_CASE, S_DESIGN, S_IN_AREA, S_YIELD_FOR = range(4)
@@ -31,7 +31,8 @@ class Formation(typing.NamedTuple):
 class SwitchingRules(typing.NamedTuple):
     """The switching logic's numbers: the strategy's capabilities (strategy.Capabilities),
     the P_x design (FIXED / AUTO, sec. 3.4), D, d (eq. 5), R_bar, T_r, the fixed
-    (l_13^d, l_23^d) and the automatic P_x's margin."""
+    (l_13^d, l_23^d), the automatic P_x's margin and the odometry noise the poses heard
+    carry (disturbance.Noise: the progress check takes a mean under it, switching._stalled)."""
 
     caps: tuple
     design: int
@@ -41,6 +42,7 @@ class SwitchingRules(typing.NamedTuple):
     T_r: float
     l_fixed: tuple
     margin: float
+    noise: tuple
 
 
 class SwitchState(typing.NamedTuple):

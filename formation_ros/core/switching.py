@@ -30,10 +30,11 @@ from .events import (EF_LD0, EF_LD1, EF_LERR, EF_LF0, EF_LF1, EF_T, EF_THETA_A, 
 from .jit import jitable, norm2
 from .ll_control import ll_distances
 from .collision import REF
-from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_T, S_DESIGN, S_FREE_T, S_IN_AREA, S_LD0,
-                       S_LD1, S_RETRY_T, S_WAIT_T0, S_YIELD_FOR, S_T0, S_THETA_A, S_THETA_B,
-                       S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
+from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_N, S_CHECK_SUM, S_CHECK_T, S_DESIGN,
+                       S_FREE_T, S_IN_AREA, S_LD0, S_LD1, S_RETRY_T, S_WAIT_T0, S_YIELD_FOR,
+                       S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
+from .disturbance import noise_of
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import capabilities_of
 from .virtual_robot import formation_error, vr_tracking_control
@@ -47,8 +48,9 @@ __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED'
 
 # a phase ends at the first step with t - t_start >= T_r (up to float rounding of k * dt)
 PHASE_END_TOLERANCE = 1e-9
-# the progress check (_stalled): every STALL_TIME [s], a robot in VR whose |z_e| is above
-# STALL_ERROR [m] and above STALL_RATIO of its last check has stalled
+# the progress check (_stalled): every STALL_TIME [s], a robot in VR whose |z_e| (under
+# odometry noise its mean over the span) is above STALL_ERROR [m] and above STALL_RATIO of
+# its last check has stalled
 STALL_TIME, STALL_ERROR, STALL_RATIO = 1.0, 1.0, 0.9
 # held (_held): a robot whose speed heard has been below HOLD_SHARE of the speed VR asks
 # (at least HOLD_SPEED [m/s]) for HOLD_TIME [s] while its |z_e| is above STALL_ERROR
@@ -128,19 +130,37 @@ def _phase_row(events, row, n, leaders, phase_f, phase_i):
 
 
 @jitable(inline=True)
-def _stalled(t, n, poses, clearance, ref, phase_f):
+def _stalled(t, n, poses, clearance, noisy, phase_f):
     """The progress check of robot n in VR, every STALL_TIME: is its |z_e| above
     STALL_ERROR and not below STALL_RATIO of the last checkpoint's (under eq. 10 alone it
     falls to exp(-lambda STALL_TIME) of it)? A safety layer that holds a robot back, or a
-    path that grazes another robot without a collision (eq. 5), stalls it."""
+    path that grazes another robot without a collision (eq. 5), stalls it.
+    With odometry noise declared (``noisy``) |z_e| is its mean over the STALL_TIME before:
+    heading noise sigma moves a slot's VR by sigma |(r, l)| (0.44 m at 50 m under 0.5 deg),
+    and single samples past STALL_ERROR stalled robots in formation (docs/comparison.md,
+    session 25). Without noise the checkpoint's own |z_e|: the mean lags a robot the layer
+    lets go within the span (exact paper_outside settled later with it)."""
+    ex, ey = formation_error(poses[n], poses[REF], clearance[n][0], clearance[n][1])
+    err = norm2(ex, ey)
+    if noisy:
+        phase_f[n][S_CHECK_SUM] += err
+        phase_f[n][S_CHECK_N] += 1.0
     if t - phase_f[n][S_CHECK_T] < STALL_TIME - PHASE_END_TOLERANCE:
         return False
-    ex, ey = formation_error(poses[n], poses[ref], clearance[n][0], clearance[n][1])
-    err = norm2(ex, ey)
+    if noisy:
+        err = phase_f[n][S_CHECK_SUM] / phase_f[n][S_CHECK_N]
     last = phase_f[n][S_CHECK_E]
-    phase_f[n][S_CHECK_T] = t
+    _check_afresh(t, n, phase_f)
     phase_f[n][S_CHECK_E] = err
     return last > 0.0 and err > STALL_ERROR and err > STALL_RATIO * last
+
+
+@jitable(inline=True)
+def _check_afresh(t, n, phase_f):
+    """Begin robot n's next span of the progress check (_stalled) at t."""
+    phase_f[n][S_CHECK_T] = t
+    phase_f[n][S_CHECK_SUM] = 0.0
+    phase_f[n][S_CHECK_N] = 0.0
 
 
 @jitable(inline=True)
@@ -171,20 +191,21 @@ def _held(t, n, poses, twists, clearance, look, phase_f):
 
 
 @jitable(inline=True)
-def _progress_check(t, poses, formation, mode, phase_f, phase_i, reach, events):
+def _progress_check(t, poses, formation, noisy, mode, phase_f, phase_i, reach, events):
     """Every follower in VR whose progress check (_stalled) fails this step has stalled
     (event 'stalled', its other the robot that yields for it): the lower-priority robot
     that holds it back (_blocker, within ``reach`` = 2 (D + d) + D: the barrier keeps a robot
     with room to brake a little beyond eq. 5's circles, so nobody collides) yields for it
     (assumption iv); with none, it yields itself if it has two higher-priority robots to
-    follow. ``phase_i[n][S_YIELD_FOR]``: whom robot n yields for this step."""
+    follow. ``phase_i[n][S_YIELD_FOR]``: whom robot n yields for this step; ``noisy``: the
+    poses heard carry odometry noise (_stalled)."""
     prio, by_prio, clearance = formation
     R = len(by_prio)
     for j in range(R):
         phase_i[by_prio[j]][S_YIELD_FOR] = -1
     for j in range(1, R):
         n = by_prio[j]
-        if mode[n] != VR or not _stalled(t, n, poses, clearance, REF, phase_f):
+        if mode[n] != VR or not _stalled(t, n, poses, clearance, noisy, phase_f):
             continue
         holder = _blocker(n, poses, prio, clearance, REF, reach)
         emit(events, K_STALLED, t, n, holder)
@@ -303,12 +324,13 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
                 events.floats[row][EF_LF1] = lf[1]
                 events.floats[row][EF_LERR] = err
             mode[n] = VR
-            phase_f[n][S_CHECK_T] = t           # the progress check starts afresh
+            _check_afresh(t, n, phase_f)        # the progress check starts afresh
             phase_f[n][S_CHECK_E] = 0.0
             phase_f[n][S_FREE_T] = t            # and the hold's clock
     if caps.guards:
         reach = 2.0 * (D + d) + D
-        _progress_check(t, poses, formation, mode, phase_f, phase_i, reach, events)
+        _progress_check(t, poses, formation, rules.noise[0] > 0.0 or rules.noise[1] > 0.0,
+                        mode, phase_f, phase_i, reach, events)
         if caps.lower_yields:
             _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i, reach, look,
                            events)
@@ -442,7 +464,7 @@ def design_code(sc):
 def rules_of(sc):
     """The SwitchingRules of a Scenario."""
     return SwitchingRules(capabilities_of(sc), design_code(sc), sc.D, sc.d, sc.R_bar,
-                          sc.T_r, tuple(sc.l_desired), sc.target_margin)
+                          sc.T_r, tuple(sc.l_desired), sc.target_margin, noise_of(sc))
 
 
 def formation_of(sc):
