@@ -87,13 +87,13 @@ def test_a_stalled_robot_held_back_by_a_lower_one_makes_that_one_yield():
         assert logic.modes[expect[1][1]] is not None
 
 
-def test_under_odometry_noise_the_progress_check_takes_the_mean_over_its_span():
+def test_under_odometry_noise_the_progress_check_takes_a_mean_before_its_checkpoint():
     """Heading noise sigma moves the VR of a slot |(r, l)| by sigma |(r, l)| (docs/
     comparison.md, session 25): follower4 in its slot (|(r, l)| = 15.2 m), its heading heard
     0.09 rad off at every other step (|z_e| 1.37 m, then 0), the checkpoints among them. With
-    odom_noise declared it does not stall: the mean over the span is 0.69 m, below
-    STALL_ERROR; heard off at every step it stalls at the second checkpoint. On an exact base
-    the checkpoint's own |z_e| counts, as before: it stalls."""
+    odom_noise declared it does not stall: the mean over STALL_WINDOW before a checkpoint is
+    0.75 m, below STALL_ERROR; heard off at every step it stalls at the second checkpoint.
+    On an exact base the checkpoint's own |z_e| counts, as before: it stalls."""
     from formation_ros.core.switching import STALL_ERROR, STALL_TIME
     from formation_ros.core.virtual_robot import formation_error
     heard = (-6.0, -14.0, UP + 0.09)

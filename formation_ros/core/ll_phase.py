@@ -6,9 +6,10 @@ import typing
 VR, LL = 0, 1
 # a robot's l-l phase, floats: t_start, l_desired (2), P_x (2), theta_a, theta_b, T_r of
 # the phase; then the lookahead's progress check in VR: the time and |z_e| of its last
-# checkpoint, the sum and count of |z_e| since (under odometry noise); the last time it was
-# not held (switching._held); a robot in VR whose design kept no rollout (waits): the time
-# before which it is not designed for again, and when its wait began
+# checkpoint, the sum and count of |z_e| in the window before the next (under odometry
+# noise); the last time it was not held (switching._held); a robot in VR whose design kept
+# no rollout (waits): the time before which it is not designed for again, and when its wait
+# began
 (S_T0, S_LD0, S_LD1, S_TX, S_TY, S_THETA_A, S_THETA_B, S_TR, S_CHECK_T, S_CHECK_E,
  S_CHECK_SUM, S_CHECK_N, S_FREE_T, S_RETRY_T, S_WAIT_T0) = range(15)
 SW_FLOATS = 15
