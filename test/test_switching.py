@@ -92,24 +92,28 @@ def test_under_odometry_noise_the_progress_check_takes_a_mean_before_its_checkpo
     comparison.md, session 25): follower4 in its slot (|(r, l)| = 15.2 m), its heading heard
     0.09 rad off at every other step (|z_e| 1.37 m, then 0), the checkpoints among them. With
     odom_noise declared it does not stall: the mean over STALL_WINDOW before a checkpoint is
-    0.75 m, below STALL_ERROR; heard off at every step it stalls at the second checkpoint.
-    On an exact base the checkpoint's own |z_e| counts, as before: it stalls."""
+    0.75 m, below STALL_ERROR; heard off at every step it stalls at the second checkpoint;
+    heard off for the first 0.85 s of each span and in its slot after (a robot the layer
+    lets go), it does not (the whole span's mean, 1.17 m, would stall it). On an exact base
+    the checkpoint's own |z_e| counts, as before: it stalls."""
     from formation_ros.core.switching import STALL_ERROR, STALL_TIME
     from formation_ros.core.virtual_robot import formation_error
     heard = (-6.0, -14.0, UP + 0.09)
     dt = 0.01
-    for noise, every, stalls in (([0.02, 0.0087], 2, False), ([0.02, 0.0087], 1, True),
-                                 ([0.0, 0.0], 2, True)):
+    noisy = [0.02, 0.0087]
+    for noise, off, stalls in ((noisy, lambda k: k % 2 == 0, False),
+                               (noisy, lambda k: True, True),
+                               (noisy, lambda k: 0 < k % 100 <= 85, False),
+                               ([0.0, 0.0], lambda k: k % 2 == 0, True)):
         sc = load_scenario(config_path('four_followers'), [('strategy', 'lookahead'),
                                                            ('odom_noise', noise)])
         slot = next(rb.clearance for rb in sc.robots if rb.name == 'follower4')
         assert math.hypot(*formation_error(heard, poses()['reference'], *slot)) > STALL_ERROR
         logic = SwitchingLogic(sc)
         got = [(e.kind, e.robot) for k in range(round(2.0 * STALL_TIME / dt) + 1)
-               for e in logic.update(k * dt, poses(follower4=heard) if k % every == 0 else
-                                     poses())]
+               for e in logic.update(k * dt, poses(follower4=heard) if off(k) else poses())]
         assert got == ([('stalled', 'follower4'), (SWITCH_TO_LL, 'follower4')] if stalls
-                       else []), (noise, every)
+                       else []), (noise, [k for k in range(101) if off(k)][:3])
 
 
 def test_under_the_default_a_robot_holding_a_higher_one_back_yields_once_it_has_held_it():

@@ -49,9 +49,9 @@ __all__ = ['Event', 'LLAssignment', 'RETURN_TO_VR', 'SWITCH_TO_LL', 'UNRESOLVED'
 # a phase ends at the first step with t - t_start >= T_r (up to float rounding of k * dt)
 PHASE_END_TOLERANCE = 1e-9
 # the progress check (_stalled): every STALL_TIME [s], a robot in VR whose |z_e| (under
-# odometry noise its mean over the last STALL_WINDOW [s] before the checkpoint: three
-# camera frames at 30 Hz) is above STALL_ERROR [m] and above STALL_RATIO of its last check
-# has stalled
+# odometry noise its mean over the steps of the last STALL_WINDOW [s] before the checkpoint,
+# three camera frames at 30 Hz) is above STALL_ERROR [m] and above STALL_RATIO of its last
+# check has stalled
 STALL_TIME, STALL_ERROR, STALL_RATIO, STALL_WINDOW = 1.0, 1.0, 0.9, 0.1
 # held (_held): a robot whose speed heard has been below HOLD_SHARE of the speed VR asks
 # (at least HOLD_SPEED [m/s]) for HOLD_TIME [s] while its |z_e| is above STALL_ERROR
@@ -136,18 +136,23 @@ def _stalled(t, n, poses, clearance, noisy, phase_f):
     STALL_ERROR and not below STALL_RATIO of the last checkpoint's (under eq. 10 alone it
     falls to exp(-lambda STALL_TIME) of it)? A safety layer that holds a robot back, or a
     path that grazes another robot without a collision (eq. 5), stalls it.
-    With odometry noise declared (``noisy``) |z_e| is its mean over the STALL_WINDOW before
-    the checkpoint: heading noise sigma moves a slot's VR by sigma |(r, l)| (0.44 m at 50 m
-    under 0.5 deg), and single samples past STALL_ERROR stalled robots in formation; a mean
-    over the whole span lagged a robot the layer let go within it (docs/comparison.md,
-    session 25). Without noise the checkpoint's own |z_e|, as before."""
+    With odometry noise declared (``noisy``) |z_e| is its mean over the steps from
+    STALL_TIME - STALL_WINDOW after the last checkpoint to this one (the checkpoint's among
+    them): heading noise sigma moves a slot's VR by sigma |(r, l)| (0.44 m at 50 m under
+    0.5 deg), and single samples past STALL_ERROR stalled robots in formation; a mean over
+    the whole span lagged a robot the layer let go within it (docs/comparison.md, session
+    25). Without noise the checkpoint's own |z_e|, as before."""
+    since = t - phase_f[n][S_CHECK_T]
+    due = since >= STALL_TIME - PHASE_END_TOLERANCE
+    window = noisy and since >= STALL_TIME - STALL_WINDOW - PHASE_END_TOLERANCE
+    if not (due or window):
+        return False
     ex, ey = formation_error(poses[n], poses[REF], clearance[n][0], clearance[n][1])
     err = norm2(ex, ey)
-    since = t - phase_f[n][S_CHECK_T]
-    if noisy and since >= STALL_TIME - STALL_WINDOW - PHASE_END_TOLERANCE:
+    if window:
         phase_f[n][S_CHECK_SUM] += err
         phase_f[n][S_CHECK_N] += 1.0
-    if since < STALL_TIME - PHASE_END_TOLERANCE:
+    if not due:
         return False
     if noisy:
         err = phase_f[n][S_CHECK_SUM] / phase_f[n][S_CHECK_N]
