@@ -3,7 +3,7 @@
 # VR tracking through barrier certificates (cbf). Seed 2028: not a development seed.
 # Since session 17 in the shape the issue "as fast as the fastest" asks (twenty-four
 # followers, 1,000 starts; the exact model and the real-bases condition (d)); its last run,
-# whole: docs/comparison/study_2028_session24.md (session 24, docs/comparison.md; its exact
+# whole: docs/comparison/study_2028_session25.md (session 25, docs/comparison.md; its exact
 # and (d) batches at their own core, as that page says).
 study:
   seed: 2028
