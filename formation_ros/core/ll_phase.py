@@ -32,8 +32,8 @@ class Formation(typing.NamedTuple):
 class SwitchingRules(typing.NamedTuple):
     """The switching logic's numbers: the strategy's capabilities (strategy.Capabilities),
     the P_x design (FIXED / AUTO, sec. 3.4), D, d (eq. 5), R_bar, T_r, the fixed
-    (l_13^d, l_23^d), the automatic P_x's margin and the odometry noise the poses heard
-    carry (disturbance.Noise: the progress check takes a mean under it, switching._stalled)."""
+    (l_13^d, l_23^d), the automatic P_x's margin and whether the poses heard carry
+    odometry noise (``odom_noise`` declared: the progress check takes a mean, _stalled)."""
 
     caps: tuple
     design: int
@@ -43,7 +43,7 @@ class SwitchingRules(typing.NamedTuple):
     T_r: float
     l_fixed: tuple
     margin: float
-    noise: tuple
+    noisy: bool
 
 
 class SwitchState(typing.NamedTuple):

@@ -34,7 +34,6 @@ from .ll_phase import (LL, S_CASE, S_CHECK_E, S_CHECK_N, S_CHECK_SUM, S_CHECK_T,
                        S_FREE_T, S_IN_AREA, S_LD0, S_LD1, S_RETRY_T, S_WAIT_T0, S_YIELD_FOR,
                        S_T0, S_THETA_A, S_THETA_B, S_TR, S_TX, S_TY, SW_FLOATS, SW_INTS, VR,
                        Formation, SwitchingRules, SwitchState)
-from .disturbance import noise_of
 from .lookahead import ROLL_FLOATS, lookahead_design, lookahead_of
 from .strategy import capabilities_of
 from .virtual_robot import formation_error, vr_tracking_control
@@ -336,8 +335,8 @@ def switching_update(t, poses, twists, formation, rules, look, state, events):
             phase_f[n][S_FREE_T] = t            # and the hold's clock
     if caps.guards:
         reach = 2.0 * (D + d) + D
-        _progress_check(t, poses, formation, rules.noise[0] > 0.0 or rules.noise[1] > 0.0,
-                        mode, phase_f, phase_i, reach, events)
+        _progress_check(t, poses, formation, rules.noisy, mode, phase_f, phase_i, reach,
+                        events)
         if caps.lower_yields:
             _held_by_lower(t, poses, twists, formation, mode, phase_f, phase_i, reach, look,
                            events)
@@ -471,7 +470,8 @@ def design_code(sc):
 def rules_of(sc):
     """The SwitchingRules of a Scenario."""
     return SwitchingRules(capabilities_of(sc), design_code(sc), sc.D, sc.d, sc.R_bar,
-                          sc.T_r, tuple(sc.l_desired), sc.target_margin, noise_of(sc))
+                          sc.T_r, tuple(sc.l_desired), sc.target_margin,
+                          any(sc.odom_noise))
 
 
 def formation_of(sc):
