@@ -268,6 +268,30 @@ def test_braking_hardest_always_keeps_a_followers_half_of_the_stop_point_barrier
         assert B_brake >= half_decayed(B_now, GAMMA, DT) - step_back - 1e-12
 
 
+def test_the_stop_points_barrier_falls_at_its_own_rate():
+    """Follower 1 at 5 m/s, 8 m behind follower 2 in a column (both north at 5 m/s, base
+    with accel limits), asks 14 m/s: the stop points' barrier admits the speed whose stop
+    point takes exactly its half of the slack at ``stop_rate`` (0: gamma), so a faster rate
+    admits more, and none lets B fall below its half at that rate."""
+    held = [[0.0, 300.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 5.0],
+            [0.0, 8.0, math.pi / 2, 5.0]]
+    me = (0.0, 0.0, 0.0, 1.0, 5.0)
+    A = 0.5 / LIMITED.limits[2]
+    gap, off, B_now = stop_point_gap(me, held[2], (0.0, 1.0), 0.0, (2 * D + MARGIN, 0.0),
+                                     (A, 0.0))
+    admitted = []
+    for rate in (0.0, 4.0, 8.0, 16.0):
+        v, _, by, stood = speed_barrier(
+            (14.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 5.0, 0.0),
+            Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
+            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0, rate)
+        assert (by, stood) == (2, False)
+        B_next = abs(gap[1] + stop_travel(v, A, 0.0, DT)) - off
+        assert B_next == pytest.approx(half_decayed(B_now, rate or GAMMA, DT), abs=1e-9)
+        admitted.append(v)
+    assert admitted[0] == admitted[1] < admitted[2] < admitted[3] < 14.0
+
+
 def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
     """Follower 1 at 12 m/s heading north, follower 2 standing 7 m to its north-west: turning
     left (toward it) at 4 rad/s is cut, turning right passes, and without limits (where the

@@ -44,8 +44,9 @@ base brakes (``stopping_interval``, concave in the next v: an interval of it):
 stop points apart: each braking to rest along its heading travels l(v) = tau v + v |v| /
 (2 accel_max) (``stop_travel``), and B = |s_i - s_j| - 2 D - margin on the stop points
 s = p + l e. Braking hardest leaves a stop point where it is, so the decay's slack
-(1 - gamma dt) B is split in halves that either can always keep (``stop_point_bound``: B is
-convex in l, its tangent a lower bound, so a half-line of l, one of v). Two robots abreast
+(1 - gamma dt) B, at its own rate (``stop_point_rate``), is split in halves that either
+can always keep (``stop_point_bound``: B is convex in l, its tangent a lower bound, so a
+half-line of l, one of v). Two robots abreast
 in a train then keep their slots (the any-path form, each on half of h, held a follower
 behind another 0.5 m off its slot at 5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for
 good). Braking does not move a stop point sideways; steering does, so the layer bounds
@@ -72,17 +73,24 @@ from .collision import REF
 from .hold import H_COS, H_SIN, heard_fresh
 from .jit import jitable, norm2
 from .kinematics import TWO_PI
+from .params import Param
 from .robot_model import base_of, model_predict_flight, model_response, speed_lag
 
 NAME = 'speed_barrier'
-PARAMETERS = {}
+PARAMETERS = {
+    'stop_point_rate': Param('double', "safety_filter 'speed_barrier' on a base that brakes: "
+                             "the rate of the barrier that keeps two followers' stop points "
+                             'apart, B(next) >= (1 - rate dt) B [1/s] (0: safety_rate)', 0.0,
+                             low=0.0, low_open=False),
+}
 
 
 def own_parameters(sc):
     """(the age a camera frame can reach before the next arrives [s]: its period and its
     latency, 0 without a camera (camera.py); the base's speed lag [s]
-    (robot_model.speed_lag))."""
-    return frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period)
+    (robot_model.speed_lag); the stop points' barrier rate [1/s])."""
+    return (frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period),
+            sc.stop_point_rate if sc.stop_point_rate > 0.0 else sc.safety_rate)
 
 # [m/s] a barrier that holds a robot below this holds it at a stand
 STAND_SPEED = 0.05
@@ -374,7 +382,8 @@ def _bearings(sweep, nx, ny):
 
 
 @jitable
-def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=0.0):
+def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=0.0,
+                  stop_rate=0.0):
     """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
     v met every barrier so that it stands) for the ``nominal`` (v, omega) of follower
     ``me`` = (its index, its pose, its last command v, omega), from the robots it holds
@@ -388,10 +397,12 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     interval of it when it holds at its two ends). ``age``: how old a camera's pose can be;
     each gap is then taken that much of the other's travel smaller, and the robot's speed kept
     to what its share of the gap covers in that time (its own pose is as old).
-    ``lag``: the base's speed lag [s] (robot_model.speed_lag)."""
+    ``lag``: the base's speed lag [s] (robot_model.speed_lag). ``stop_rate``: the stop
+    points' barrier rate [1/s] (0: gamma)."""
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
+    gamma_stop = stop_rate if stop_rate > 0.0 else gamma
     nd = len(flight[0])
     pose, trig = (own[0], own[1], own[2]), (math.cos(own[2]), math.sin(own[2]))
     pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], me[3]), flight, dt)
@@ -414,7 +425,8 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         V_brake = c_v
         if accel > 0.0:
             V_brake = min(v_now + accel * dt, max(v_now - accel * dt, c_v))
-        w_lo, w_hi = steer_bound(me_stop, heard, n, ahead, body, brake, V_brake, gamma, dt)
+        w_lo, w_hi = steer_bound(me_stop, heard, n, ahead, body, brake, V_brake, gamma_stop,
+                                 dt)
         if R_bar > 0.0 and heard_fresh(heard, REF):
             r_lo, r_hi = range_steer_bound(me_stop, heard.held[REF], ahead, brake, V_brake,
                                            common, dt)
@@ -544,7 +556,7 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
             gap, off, B_now = stop_point_gap(me_stop, held, (ctm, stm), ahead, body, brake)
             travel_hold = stop_travel(v_now, A, lag, dt)
             for e in (turn[0], turn[1]):       # at th and th + w_e dt
-                g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma, dt)
+                g, rhs = stop_point_bound(gap, e, travel_hold, B_now, off, gamma_stop, dt)
                 if g > PERPENDICULAR:
                     s_lo = (stop_speed(rhs / g, A, lag, dt) - c_v) / k_v
                     if s_lo > lo:
@@ -636,4 +648,5 @@ def steer_within(w, steer):
 @jitable(inline=True)
 def filter_command(nominal, me, heard, flight, D, box, dt, base, common, own):
     """The filter stage's entry (safety_filter.py): speed_barrier."""
-    return speed_barrier(nominal, me, heard, flight, D, common, dt, base, own[0], own[1])
+    return speed_barrier(nominal, me, heard, flight, D, common, dt, base, own[0], own[1],
+                         own[2])
