@@ -46,10 +46,9 @@ stop points apart: each braking to rest along its heading travels l(v) = tau v +
 s = p + l e. Braking hardest leaves a stop point where it is, so the decay's slack
 (1 - gamma dt) B, at its own rate (``stop_point_rate``), is split in halves that either
 can always keep (``stop_point_bound``: B is convex in l, its tangent a lower bound, so a
-half-line of l, one of v). Two robots abreast
-in a train then keep their slots (the any-path form, each on half of h, held a follower
-behind another 0.5 m off its slot at 5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for
-good). Braking does not move a stop point sideways; steering does, so the layer bounds
+half-line of l, one of v). Two robots abreast in a train then keep their slots (the
+any-path form, each on half of h, held a follower behind another 0.5 m off its slot at
+5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for good). Braking does not move a stop point sideways; steering does, so the layer bounds
 omega too: a robot may not turn its stop point into another's faster than its half of the
 slack allows when it brakes hardest (``steer_bound``, the heading's tangent).
 
@@ -88,9 +87,9 @@ PARAMETERS = {
 def own_parameters(sc):
     """(the age a camera frame can reach before the next arrives [s]: its period and its
     latency, 0 without a camera (camera.py); the base's speed lag [s]
-    (robot_model.speed_lag); the stop points' barrier rate [1/s])."""
-    return (frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period),
-            sc.stop_point_rate if sc.stop_point_rate > 0.0 else sc.safety_rate)
+    (robot_model.speed_lag); ``stop_point_rate`` [1/s], 0 for gamma, which speed_barrier
+    reads)."""
+    return frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period), sc.stop_point_rate
 
 # [m/s] a barrier that holds a robot below this holds it at a stand
 STAND_SPEED = 0.05
