@@ -48,9 +48,10 @@ s = p + l e. Braking hardest leaves a stop point where it is, so the decay's sla
 can always keep (``stop_point_bound``: B is convex in l, its tangent a lower bound, so a
 half-line of l, one of v). Two robots abreast in a train then keep their slots (the
 any-path form, each on half of h, held a follower behind another 0.5 m off its slot at
-5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for good). Braking does not move a stop point sideways; steering does, so the layer bounds
-omega too: a robot may not turn its stop point into another's faster than its half of the
-slack allows when it brakes hardest (``steer_bound``, the heading's tangent).
+5 m/s, 1.5 m with a 0.1 s lag, and stood crowds for good). Braking does not move a stop
+point sideways; steering does, so the layer bounds omega too: a robot may not turn its stop
+point into another's faster than its half of the slack allows when it brakes hardest
+(``steer_bound``, the heading's tangent).
 
 A barrier below zero (in the margin) may not fall further but need not rise at once
 (``decay``). A robot that no speed serves, or that the barriers hold at a stand, turns in
