@@ -292,6 +292,30 @@ def test_the_stop_points_barrier_falls_at_its_own_rate():
     assert admitted[0] == admitted[1] < admitted[2] < admitted[3] < 14.0
 
 
+def test_a_follower_held_by_anothers_stop_point_sidesteps_away_from_it():
+    """Follower 1 at 5 m/s, 8 m behind follower 2 and 1 m to its right (both north at
+    5 m/s, base with accel limits), asks 14 m/s: the stop points' barrier holds it, and with
+    a sidestep it turns that much more to the right (away from follower 2), to the left with
+    follower 2 on its right; without one, or where it is held less than the speed gap below
+    its nominal, it keeps its nominal's turn; the speed is the barrier's either way."""
+    def filtered(nominal, x2, sidestep):
+        held = [[0.0, 300.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 5.0],
+                [x2, 8.0, math.pi / 2, 5.0]]
+        return speed_barrier(
+            nominal, (1, (0.0, 0.0, math.pi / 2), 5.0, 0.0),
+            Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
+            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0, 0.0, sidestep)
+    v0, w0, by, stood = filtered((14.0, 0.1), -1.0, (0.0, 2.0))
+    assert (by, stood) == (2, False) and w0 == pytest.approx(0.1) and v0 < 12.0
+    v1, w1, by, _ = filtered((14.0, 0.1), -1.0, (0.5, 2.0))
+    assert by == 2 and v1 == v0 and w1 == pytest.approx(0.1 - 0.5)
+    _, w2, _, _ = filtered((14.0, 0.1), 1.0, (0.5, 2.0))
+    assert w2 == pytest.approx(0.1 + 0.5)
+    v3, _, _, _ = filtered((14.0, 0.1), -1.0, (0.0, 2.0))
+    _, w4, _, _ = filtered((14.0, 0.1), -1.0, (0.5, 14.0 - v3 + 0.1))
+    assert w4 == pytest.approx(0.1)
+
+
 def test_a_fast_follower_may_not_steer_its_stop_point_into_anothers():
     """Follower 1 at 12 m/s heading north, follower 2 standing 7 m to its north-west: turning
     left (toward it) at 4 rad/s is cut, turning right passes, and without limits (where the

@@ -82,6 +82,14 @@ PARAMETERS = {
                              "the rate of the barrier that keeps two followers' stop points "
                              'apart, B(next) >= (1 - rate dt) B [1/s] (0: safety_rate)', 0.0,
                              low=0.0, low_open=False),
+    'sidestep_turn': Param('double', "safety_filter 'speed_barrier' on a base that brakes: "
+                           'the turn [rad/s] added away from the follower whose stop point '
+                           'holds this one more than sidestep_speed_gap below a forward '
+                           'nominal speed, within the steer bound (0: none)', 0.0,
+                           low=0.0, low_open=False),
+    'sidestep_speed_gap': Param('double', "safety_filter 'speed_barrier': how far below its "
+                                'nominal speed [m/s] another follower must hold a follower '
+                                'for sidestep_turn to act', 2.0, low=0.0, low_open=False),
 }
 
 
@@ -89,8 +97,9 @@ def own_parameters(sc):
     """(the age a camera frame can reach before the next arrives [s]: its period and its
     latency, 0 without a camera (camera.py); the base's speed lag [s]
     (robot_model.speed_lag); ``stop_point_rate`` [1/s], 0 for gamma, which speed_barrier
-    reads)."""
-    return frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period), sc.stop_point_rate
+    reads; the sidestep: (``sidestep_turn`` [rad/s], ``sidestep_speed_gap`` [m/s]))."""
+    return (frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period), sc.stop_point_rate,
+            (sc.sidestep_turn, sc.sidestep_speed_gap))
 
 # [m/s] a barrier that holds a robot below this holds it at a stand
 STAND_SPEED = 0.05
@@ -383,7 +392,7 @@ def _bearings(sweep, nx, ny):
 
 @jitable
 def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=0.0,
-                  stop_rate=0.0):
+                  stop_rate=0.0, sidestep=(0.0, 0.0)):
     """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
     v met every barrier so that it stands) for the ``nominal`` (v, omega) of follower
     ``me`` = (its index, its pose, its last command v, omega), from the robots it holds
@@ -398,7 +407,9 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     each gap is then taken that much of the other's travel smaller, and the robot's speed kept
     to what its share of the gap covers in that time (its own pose is as old).
     ``lag``: the base's speed lag [s] (robot_model.speed_lag). ``stop_rate``: the stop
-    points' barrier rate [1/s] (0: gamma)."""
+    points' barrier rate [1/s] (0: gamma). ``sidestep`` = (turn [rad/s], speed gap [m/s]):
+    a follower another follower's stop point holds more than the gap below a forward
+    nominal turns that much away from it (_sidestep_turn)."""
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
@@ -597,7 +608,20 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         # made more pairs cycle: docs/real_bases.md, session 16)
         w_e = _camera_turn(heard.held[by], x, y, th, k_w * w + c_w, age)
         w = (w_e - c_w) / k_w if k_w != 0.0 else w
+    if braking and by > REF and sidestep[0] > 0.0 and v > 0.0 and v - v_f > sidestep[1]:
+        # held behind or beside another follower well below its nominal: steer off the line
+        # to it, since passing needs that stop points' barrier to fall faster than its rate
+        # lets it (docs/comparison.md, session 27)
+        return v_f, _sidestep_turn(heard.held[by], x, y, th, w, sidestep[0], steer), by, False
     return v_f, w, by, False
+
+
+@jitable
+def _sidestep_turn(held, x, y, th, w, turn, steer):
+    """The command ``w`` and ``turn`` [rad/s] more away from the side the follower ``held``
+    is on (to its left: to the right), within ``steer`` (steer_within's)."""
+    left = math.cos(th) * (held[1] - y) - math.sin(th) * (held[0] - x) > 0.0
+    return steer_within(w - turn if left else w + turn, steer)
 
 
 @jitable
@@ -649,4 +673,4 @@ def steer_within(w, steer):
 def filter_command(nominal, me, heard, flight, D, box, dt, base, common, own):
     """The filter stage's entry (safety_filter.py): speed_barrier."""
     return speed_barrier(nominal, me, heard, flight, D, common, dt, base, own[0], own[1],
-                         own[2])
+                         own[2], own[3])
