@@ -87,7 +87,7 @@ def test_sim_ignores_a_command_for_another_step(lockstep):
 def test_realtime_sim_zeroes_a_stale_command():
     path = config_path('paper_outside')
     rt = RosTest(params_args(path, mode='realtime', rate=50.0, cmd_timeout=0.2,
-                             duration=30.0))
+                             duration=30.0, expected_subscribers=1, settle_time=0.1))
     try:
         sim = rt.add(SimNode(context=rt.ctx))
         fake = FakeRobots(rt.add(rclpy.create_node('fake_robots', context=rt.ctx)))

@@ -24,11 +24,11 @@ SIM = {
                          'reporting it and taking zero'),
     'resend_period': (0.5, 'lockstep: wall seconds after which a step is re-published'),
     'settle_time': (0.3, 'wall seconds between the graph being matched and step 0'),
-    'expected_subscribers': (2, 'lockstep: odometry subscribers per robot before starting '
+    'expected_subscribers': (2, 'odometry subscribers per robot before starting '
                              '(supervisor and the robot itself)'),
     'clock_period': (0.01, 'lockstep: sim seconds between /clock messages (every node on sim '
                      'time reads it; the control itself runs on the stamps); 0: every step'),
-    'wait_for_recorder': (False, 'lockstep: also wait for the recorder (/recorder/ready) '
+    'wait_for_recorder': (False, 'also wait for the recorder (/recorder/ready) '
                           'and its odometry subscriptions before step 0'),
     'cmd_drop_rate': (0.0, 'fault injection: share [0, 1) of received commands dropped (a '
                       'lossy link to the robots; lockstep recovers them by re-publishing)'),

@@ -7,8 +7,9 @@ during the last step; a command_delay holds each command that long). Modes:
     step k has arrived (matched on stamps when commands are stamped), then integrates. A
     missing command is re-requested (the step is re-published) and, after lockstep_timeout
     wall seconds, reported and taken as zero.
-  * realtime: a wall timer at ``rate`` Hz integrates with the latest command; a command older
-    than cmd_timeout (sim seconds; 0 disables) is taken as zero.
+  * realtime: once the graph is matched as for lockstep, a wall timer at ``rate`` Hz
+    integrates with the latest command; a command older than cmd_timeout (sim seconds; 0
+    disables) is taken as zero.
 """
 
 import time
@@ -340,9 +341,9 @@ class SimNode(Node):
     def on_timer(self):
         if self.finished or self.refuse_shared_domain():
             return
-        if not self.lockstep:
-            return self.realtime_step()
         if not self.started:
+            # both modes start once every robot listens and commands: a realtime run that
+            # started before would spend its first steps on robots not yet there
             if not self.graph_ready():
                 self.settled_at = None
                 return
@@ -355,6 +356,8 @@ class SimNode(Node):
             self.next_progress = time.monotonic() + PROGRESS_PERIOD
             self.publish_step()
             return
+        if not self.lockstep:
+            return self.realtime_step()
         if time.monotonic() >= self.next_progress:
             # read by `formation progress`, which shows a bar while run_graph.sh waits
             self.next_progress += PROGRESS_PERIOD
@@ -375,10 +378,6 @@ class SimNode(Node):
             self.resend_wall = now
 
     def realtime_step(self):
-        if not self.started:
-            self.started = True
-            self.publish_step()
-            return
         now = self.get_clock().now().nanoseconds
         if self.cmd_delay > 0.0:                    # injected delay: the commands now due
             for n, line in self.cmd_lines.items():
