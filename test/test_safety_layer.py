@@ -11,7 +11,8 @@ from formation_ros.core.hold import Heard, held_rows
 from formation_ros.core.kinematics import rk4_step
 from formation_ros.core.limits import Limits
 from formation_ros.core.robot_model import MODEL_CODES, Base, heading_trig, model_step, speed_lag
-from formation_ros.core.safety_layer import (STAND_SPEED, closing_bound, half_decayed,
+from formation_ros.core.safety_layer import (AT_GAMMA, STAND_SPEED, StopPoints,
+                                             closing_bound, half_decayed,
                                              speed_barrier, steer_bound, stop_point_gap,
                                              stop_travel, stopping_interval,
                                              turn_while_stopping)
@@ -284,7 +285,7 @@ def test_the_stop_points_barrier_falls_at_its_own_rate():
         v, _, by, stood = speed_barrier(
             (14.0, 0.0), (1, (0.0, 0.0, math.pi / 2), 5.0, 0.0),
             Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
-            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0, rate)
+            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0, AT_GAMMA._replace(rate=rate))
         assert (by, stood) == (2, False)
         B_next = abs(gap[1] + stop_travel(v, A, 0.0, DT)) - off
         assert B_next == pytest.approx(half_decayed(B_now, rate or GAMMA, DT), abs=1e-9)
@@ -298,21 +299,21 @@ def test_a_follower_held_by_anothers_stop_point_sidesteps_away_from_it():
     a sidestep it turns that much more to the right (away from follower 2), to the left with
     follower 2 on its right; without one, or where it is held less than the speed gap below
     its nominal, it keeps its nominal's turn; the speed is the barrier's either way."""
-    def filtered(nominal, x2, sidestep):
+    def filtered(nominal, x2, turn, speed_gap=2.0):
         held = [[0.0, 300.0, math.pi / 2, 0.0], [0.0, 0.0, math.pi / 2, 5.0],
                 [x2, 8.0, math.pi / 2, 5.0]]
         return speed_barrier(
             nominal, (1, (0.0, 0.0, math.pi / 2), 5.0, 0.0),
             Heard([0.0] * 3, held_rows(held), 1.0, 0.0), InFlight([], 0), D,
-            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0, 0.0, sidestep)
-    v0, w0, by, stood = filtered((14.0, 0.1), -1.0, (0.0, 2.0))
+            (MARGIN, GAMMA, 1000.0), DT, LIMITED, 0.0, 0.0,
+            StopPoints(0.0, turn, speed_gap))
+    v0, w0, by, stood = filtered((14.0, 0.1), -1.0, 0.0)
     assert (by, stood) == (2, False) and w0 == pytest.approx(0.1) and v0 < 12.0
-    v1, w1, by, _ = filtered((14.0, 0.1), -1.0, (0.5, 2.0))
+    v1, w1, by, _ = filtered((14.0, 0.1), -1.0, 0.5)
     assert by == 2 and v1 == v0 and w1 == pytest.approx(0.1 - 0.5)
-    _, w2, _, _ = filtered((14.0, 0.1), 1.0, (0.5, 2.0))
+    _, w2, _, _ = filtered((14.0, 0.1), 1.0, 0.5)
     assert w2 == pytest.approx(0.1 + 0.5)
-    v3, _, _, _ = filtered((14.0, 0.1), -1.0, (0.0, 2.0))
-    _, w4, _, _ = filtered((14.0, 0.1), -1.0, (0.5, 14.0 - v3 + 0.1))
+    _, w4, _, _ = filtered((14.0, 0.1), -1.0, 0.5, 14.0 - v0 + 0.1)
     assert w4 == pytest.approx(0.1)
 
 

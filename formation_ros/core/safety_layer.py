@@ -67,6 +67,7 @@ bit.
 """
 
 import math
+import typing
 
 from .camera import camera_of, frame_age
 from .collision import REF
@@ -93,13 +94,28 @@ PARAMETERS = {
 }
 
 
+class StopPoints(typing.NamedTuple):
+    """How the layer treats two followers' stop points on a base that brakes: the barrier's
+    ``rate`` [1/s] (0: gamma, read in speed_barrier) and the sidestep, ``turn`` [rad/s]
+    (0: none) where another follower holds one more than ``speed_gap`` [m/s] below its
+    nominal (_sidestep_turn)."""
+
+    rate: float
+    turn: float
+    speed_gap: float
+
+
+# the defaults: the stop points' barrier at gamma, no sidestep
+AT_GAMMA = StopPoints(0.0, 0.0, 2.0)
+
+
 def own_parameters(sc):
     """(the age a camera frame can reach before the next arrives [s]: its period and its
     latency, 0 without a camera (camera.py); the base's speed lag [s]
-    (robot_model.speed_lag); ``stop_point_rate`` [1/s], 0 for gamma, which speed_barrier
-    reads; the sidestep: (``sidestep_turn`` [rad/s], ``sidestep_speed_gap`` [m/s]))."""
-    return (frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period), sc.stop_point_rate,
-            (sc.sidestep_turn, sc.sidestep_speed_gap))
+    (robot_model.speed_lag); StopPoints of ``stop_point_rate``, ``sidestep_turn`` and
+    ``sidestep_speed_gap``)."""
+    return (frame_age(camera_of(sc)), speed_lag(base_of(sc), sc.period),
+            StopPoints(sc.stop_point_rate, sc.sidestep_turn, sc.sidestep_speed_gap))
 
 # [m/s] a barrier that holds a robot below this holds it at a stand
 STAND_SPEED = 0.05
@@ -392,7 +408,7 @@ def _bearings(sweep, nx, ny):
 
 @jitable
 def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=0.0,
-                  stop_rate=0.0, sidestep=(0.0, 0.0)):
+                  stops=AT_GAMMA):
     """(v, omega, the robot whose barrier bound v or -1 when v passes unchanged, whether no
     v met every barrier so that it stands) for the ``nominal`` (v, omega) of follower
     ``me`` = (its index, its pose, its last command v, omega), from the robots it holds
@@ -406,14 +422,13 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
     interval of it when it holds at its two ends). ``age``: how old a camera's pose can be;
     each gap is then taken that much of the other's travel smaller, and the robot's speed kept
     to what its share of the gap covers in that time (its own pose is as old).
-    ``lag``: the base's speed lag [s] (robot_model.speed_lag). ``stop_rate``: the stop
-    points' barrier rate [1/s] (0: gamma). ``sidestep`` = (turn [rad/s], speed gap [m/s]):
-    a follower another follower's stop point holds more than the gap below a forward
-    nominal turns that much away from it (_sidestep_turn)."""
+    ``lag``: the base's speed lag [s] (robot_model.speed_lag). ``stops``: StopPoints, the
+    stop points' barrier rate and the sidestep: a follower another follower's stop point
+    holds more than its speed gap below a forward nominal turns that much away from it."""
     v, w = nominal
     n, own = me[0], me[1]
     margin, gamma, R_bar = common
-    gamma_stop = stop_rate if stop_rate > 0.0 else gamma
+    gamma_stop = stops.rate if stops.rate > 0.0 else gamma
     nd = len(flight[0])
     pose, trig = (own[0], own[1], own[2]), (math.cos(own[2]), math.sin(own[2]))
     pose, trig, u_prev = model_predict_flight(base, pose, trig, (me[2], me[3]), flight, dt)
@@ -608,11 +623,11 @@ def speed_barrier(nominal, me, heard, flight, D, common, dt, base, age=0.0, lag=
         # made more pairs cycle: docs/real_bases.md, session 16)
         w_e = _camera_turn(heard.held[by], x, y, th, k_w * w + c_w, age)
         w = (w_e - c_w) / k_w if k_w != 0.0 else w
-    if braking and by > REF and sidestep[0] > 0.0 and v > 0.0 and v - v_f > sidestep[1]:
+    if braking and by > REF and stops.turn > 0.0 and v > 0.0 and v - v_f > stops.speed_gap:
         # held behind or beside another follower well below its nominal: steer off the line
         # to it, since passing needs that stop points' barrier to fall faster than its rate
         # lets it (docs/comparison.md, session 27)
-        return v_f, _sidestep_turn(heard.held[by], x, y, th, w, sidestep[0], steer), by, False
+        return v_f, _sidestep_turn(heard.held[by], x, y, th, w, stops.turn, steer), by, False
     return v_f, w, by, False
 
 
@@ -673,4 +688,4 @@ def steer_within(w, steer):
 def filter_command(nominal, me, heard, flight, D, box, dt, base, common, own):
     """The filter stage's entry (safety_filter.py): speed_barrier."""
     return speed_barrier(nominal, me, heard, flight, D, common, dt, base, own[0], own[1],
-                         own[2], own[3])
+                         own[2])
